@@ -1,0 +1,151 @@
+"""Loading the catcher and the ball into one MuJoCo model, and named index sets into it.
+
+The MJCF file (``rigs/catcher/catcher.xml``) holds bodies, geoms and hinges; ``rigs/catcher/joints.toml``
+holds each hinge's range and torque limit. ``load_model`` joins them, adds one torque actuator per hinge
+(a PD servo with implicit damping plus a feed-forward term, see ``controllers.py``), a free ball and the
+grasp welds. Nothing here applies force to the character: actuators act only on its hinges.
+"""
+
+from __future__ import annotations
+
+import functools
+import tomllib
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+RIGS = Path(__file__).resolve().parent.parent / "rigs"
+CATCHER_XML = RIGS / "catcher" / "catcher.xml"
+JOINTS_TOML = RIGS / "catcher" / "joints.toml"
+
+BODY_NAMES = (
+    "pelvis", "torso", "head",
+    "upper_arm.L", "forearm.L", "hand.L",
+    "upper_arm.R", "forearm.R", "hand.R",
+    "thigh.L", "shin.L", "foot.L",
+    "thigh.R", "shin.R", "foot.R",
+)
+SIDES = ("L", "R")
+
+
+@dataclass(frozen=True)
+class BallSpec:
+    """The thrown ball: a solid sphere. Defaults are a tennis ball.
+
+    mass: kg, in (0, 5]. radius: m, in [0.01, 0.3].
+    """
+
+    mass: float = 0.057
+    radius: float = 0.033
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mass) and 0.0 < self.mass <= 5.0):
+            raise ValueError(f"ball mass {self.mass!r} kg is outside (0, 5] kg")
+        if not (np.isfinite(self.radius) and 0.01 <= self.radius <= 0.3):
+            raise ValueError(f"ball radius {self.radius!r} m is outside [0.01, 0.3] m")
+
+
+@functools.lru_cache(maxsize=1)
+def joint_table() -> dict[str, dict]:
+    """The joints.toml table: hinge name -> {"range": [min_deg, max_deg], "torque": N m}."""
+    with open(JOINTS_TOML, "rb") as f:
+        return tomllib.load(f)["dof"]
+
+
+def model_xml(ball: BallSpec = BallSpec()) -> str:
+    """The complete MJCF text: character, hinge limits, actuators, ball and grasp welds."""
+    root = ET.parse(CATCHER_XML).getroot()
+    table = joint_table()
+    hinges = list(root.find("worldbody").iter("joint"))
+    names = {j.get("name") for j in hinges}
+    if names != set(table):
+        raise ValueError(f"{JOINTS_TOML} and {CATCHER_XML} disagree on hinges: "
+                         f"{sorted(names ^ set(table))}")
+    actuators = ET.SubElement(root, "actuator")
+    for joint in hinges:
+        name = joint.get("name")
+        lo, hi = table[name]["range"]
+        torque = float(table[name]["torque"])
+        joint.set("range", f"{np.radians(lo):.6f} {np.radians(hi):.6f}")
+        ET.SubElement(actuators, "general", name=name, joint=name, gainprm="100", biastype="affine",
+                      biasprm="0 -100 -10", forcerange=f"{-torque} {torque}")
+
+    world = root.find("worldbody")
+    body = ET.SubElement(world, "body", name="ball", pos="0 -5 1.5")
+    ET.SubElement(body, "freejoint", name="ball")
+    ET.SubElement(body, "geom", name="ball", type="sphere", size=f"{ball.radius}", mass=f"{ball.mass}",
+                  contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001",
+                  rgba="0.85 0.9 0.2 1")
+    equality = ET.SubElement(root, "equality")
+    for side in SIDES:
+        ET.SubElement(equality, "weld", name=f"grasp.{side}", body1=f"hand.{side}", body2="ball",
+                      active="false", solref="0.01 1")
+    return ET.tostring(root, encoding="unicode")
+
+
+def load_model(ball: BallSpec = BallSpec()) -> mujoco.MjModel:
+    """A fresh MjModel of the catcher and the ball (a new object each call; callers may change gains)."""
+    return mujoco.MjModel.from_xml_string(_cached_xml(ball))
+
+
+@functools.lru_cache(maxsize=8)
+def _cached_xml(ball: BallSpec) -> str:
+    return model_xml(ball)
+
+
+class Layout:
+    """Named index arrays into a model of the catcher, computed once per model.
+
+    Attributes (numpy int arrays unless said): ``hinges`` tuple of the 29 hinge names in model order;
+    ``jnt`` joint ids, ``dof`` dof addresses, ``qpos`` qpos addresses, ``act`` actuator ids of those
+    hinges (all shape (29,)); ``jnt_body`` the body each hinge moves (29,); ``bodies`` ids of
+    BODY_NAMES (15,); ``torque_limit`` N m (29,); ``mass`` kg of the whole character.
+    Groups map a name to positions in the 29-hinge order: ``leg[side]``, ``arm[side]``, ``hip[side]``,
+    ``knee[side]``, ``ankle[side]``, ``waist``, ``neck``.
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        table = joint_table()
+        names = [model.joint(i).name for i in range(model.njnt)]
+        self.hinges = tuple(n for n in names if n in table)
+        self.jnt = np.array([model.joint(n).id for n in self.hinges])
+        self.dof = model.jnt_dofadr[self.jnt].copy()
+        self.qpos = model.jnt_qposadr[self.jnt].copy()
+        self.act = np.array([model.actuator(n).id for n in self.hinges])
+        self.jnt_body = model.jnt_bodyid[self.jnt].copy()
+        self.bodies = np.array([model.body(n).id for n in BODY_NAMES])
+        self.torque_limit = model.actuator_forcerange[self.act, 1].copy()
+        self.pelvis = model.body("pelvis").id
+        self.ball = model.body("ball").id
+        self.ball_qpos = model.joint("ball").qposadr[0]
+        self.ball_dof = model.joint("ball").dofadr[0]
+        self.mass = float(model.body_subtreemass[self.pelvis])
+        self.hand = {s: model.body(f"hand.{s}").id for s in SIDES}
+        self.foot = {s: model.body(f"foot.{s}").id for s in SIDES}
+        self.palm = {s: model.site(f"palm.{s}").id for s in SIDES}
+        self.grasp = {s: model.equality(f"grasp.{s}").id for s in SIDES}
+        self.floor_geom = model.geom("floor").id
+        self.ball_geom = model.geom("ball").id
+        self.hand_geom = {s: model.geom(f"hand.{s}").id for s in SIDES}
+        self.foot_geom = {s: model.geom(f"foot.{s}").id for s in SIDES}
+        char = set(int(b) for b in self.bodies)
+        self.char_geoms = np.array([g for g in range(model.ngeom) if model.geom_bodyid[g] in char])
+
+        def group(prefix: str) -> np.ndarray:
+            return np.array([i for i, n in enumerate(self.hinges) if n.startswith(prefix)])
+
+        self.hip = {s: group(f"hip.{s}") for s in SIDES}
+        self.knee = {s: group(f"knee.{s}") for s in SIDES}
+        self.ankle = {s: group(f"ankle.{s}") for s in SIDES}
+        self.leg = {s: np.concatenate([self.hip[s], self.knee[s], self.ankle[s]]) for s in SIDES}
+        self.arm = {s: np.concatenate([group(f"shoulder.{s}"), group(f"elbow.{s}"), group(f"wrist.{s}")])
+                    for s in SIDES}
+        self.waist = group("waist")
+        self.neck = group("neck")
+
+    def index(self, hinge: str) -> int:
+        """Position of a hinge name in the 29-hinge order."""
+        return self.hinges.index(hinge)
