@@ -38,6 +38,11 @@ bench: setup
 	$(PY) -m sim_core bench --json
 	$(PY) tools/blender_cli.py bench --json
 
+# One zip per platform in dist/ (catch_motion-0.1.0-linux_x64.zip, ...), built with Blender's own
+# blender_ext.py from the bpy package; the pinned mujoco_core wheels are fetched into wheels/ first.
+extension: setup
+	$(PY) tools/build_extension.py --output-dir dist
+
 blender: setup
 	$(PY) tools/blender_cli.py $(ARGS)
 
