@@ -1,0 +1,218 @@
+"""``compare``: measure a simulated catch against reference mocap from the command line.
+
+    compare --mocap FILE.bvh [--ball FILE.csv] [--take FILE.npz] [--reproduce] [--json]
+
+Prints one JSON object as the last line of stdout (progress goes to stderr): ``catch_time_diff`` (s),
+``mpjpe_cm``, ``hand_speed_at_catch`` / ``give_m`` / ``give_s`` / ``hand_height_at_catch`` as
+{"sim", "mocap"}, per-joint mean errors, and with ``--reproduce`` the ``fit_residual_m`` of the fitted
+throw and the reproduced take's ``outcome``. Without a take (no ``--take``, no ``--reproduce``) only the
+mocap figures are filled in ("sim" is null).
+
+``compare_main(argv) -> int`` is the entry for the one command-line front end; ``run_compare(...) -> dict``
+is the same without argument parsing. Neither needs the Blender scene: the BVH is read by ``bvh.py``
+(the same joint positions as Blender's importer, checked by the tests).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ...sim_core import mocap_fit
+from . import bonemap, bvh, metrics
+
+
+def log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="compare", description="Compare a simulated catch with reference mocap.")
+    p.add_argument("--mocap", required=True, help="reference BVH file")
+    p.add_argument("--ball", help="ball-track CSV of the same clip (frame,t_s,ball_x_yup,ball_y_yup,ball_z_yup,contact)")
+    p.add_argument("--take", help="a simulated take saved as EpisodeResult .npz")
+    p.add_argument("--reproduce", action="store_true",
+                   help="fit the throw from --ball, simulate a catch of it and compare that take")
+    p.add_argument("--units", choices=sorted(bvh.UNIT_PRESETS) + ["AUTO"], default="AUTO",
+                   help="BVH units: CMU (x0.056444), METRES, ...; AUTO picks CMU for CMU joint names")
+    p.add_argument("--map", default="auto", help="bone map: cmu, smpl, mixamo, a JSON file, or auto")
+    p.add_argument("--scale-by-height", action="store_true", help="scale the mocap to the rig's body height")
+    p.add_argument("--ball-mass", type=float, default=0.6, help="kg of the reproduced ball (basketball 0.6)")
+    p.add_argument("--ball-radius", type=float, default=0.12, help="m of the reproduced ball (basketball 0.12)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--save-take", help="write the reproduced take (.npz) here")
+    p.add_argument("--json", action="store_true", help="print the JSON object (always printed as the last line)")
+    return p
+
+
+def pick_map(spec: str, joint_names) -> bonemap.BoneMap:
+    """The bone map named by ``spec`` ("auto", a bundled key or a JSON path)."""
+    if spec == "auto":
+        return bonemap.guess_map(joint_names)[1]
+    maps = bonemap.available_maps()
+    if spec in maps:
+        return maps[spec]
+    if Path(spec).suffix == ".json":
+        return bonemap.load_map(spec)
+    raise ValueError(f"unknown bone map {spec!r}; use auto, {', '.join(maps)} or a .json file")
+
+
+def guess_scale(units: str, clip: bvh.BvhClip, bone_map: bonemap.BoneMap) -> float:
+    """Metres per BVH unit for ``units``. AUTO judges by size: a standing-height proxy (legs plus trunk,
+    about 1.0-1.5 m for adults) of 0.5-3 file units means metres, 8-40 CMU units, 50-300 centimetres."""
+    if units != "AUTO":
+        return bvh.UNIT_PRESETS[units]
+    size = metrics.body_height(clip.positions(bone_map.sources(), scale=1.0)[0])
+    for lo, hi, key in ((0.5, 3.0, "METRES"), (8.0, 40.0, "CMU"), (50.0, 300.0, "CENTIMETRES")):
+        if lo <= size <= hi:
+            return bvh.UNIT_PRESETS[key]
+    raise ValueError(f"cannot tell the units of the BVH (body size {size:.3g} file units); "
+                     f"pass --units {' or '.join(sorted(bvh.UNIT_PRESETS))}")
+
+
+def load_mocap(path, *, units: str = "AUTO", map_spec: str = "auto"):
+    """(clip, bone_map, positions (F, 15, 3) m Z up, scale) of a BVH; BvhError/ValueError name problems."""
+    clip = bvh.parse_bvh(path)
+    bone_map = pick_map(map_spec, clip.names)
+    clip.require(bone_map.sources())
+    scale = guess_scale(units, clip, bone_map)
+    return clip, bone_map, clip.positions(bone_map.sources(), scale=scale), scale
+
+
+def take_positions(result) -> np.ndarray:
+    """(F, 15, 3) m body positions of an EpisodeResult in BODY_NAMES order."""
+    names = list(result.body_names)
+    missing = [n for n in metrics.BODY_NAMES if n not in names]
+    if missing:
+        raise ValueError(f"the take lacks the bodies {', '.join(missing)}")
+    return np.asarray(result.body_pos)[:, [names.index(n) for n in metrics.BODY_NAMES]]
+
+
+def take_event(result, pos: np.ndarray) -> metrics.CatchEvent:
+    """The take's catch: its recorded catch_time, else detected from its hands."""
+    if result.catch_time is not None:
+        t = float(result.catch_time)
+        k = int(np.argmin(np.abs(np.asarray(result.times) - t)))
+        return metrics.CatchEvent(t, k, metrics.hands_for_strategy(result.strategy), "take")
+    return metrics.detect_catch(pos, np.asarray(result.times))
+
+
+def catcher_frame(pos: np.ndarray, frame: int, facing_frame: int):
+    """(origin (3,), rotation 3x3) taking clip positions into the catcher frame: the person's pelvis
+    ground point at ``frame`` goes to the origin, and the way they face at ``facing_frame`` to -Y."""
+    h = metrics.heading(pos[facing_frame])
+    a = -math.pi / 2 - h
+    c, s = math.cos(a), math.sin(a)
+    origin = np.array([pos[frame, metrics.J["pelvis"], 0], pos[frame, metrics.J["pelvis"], 1], 0.0])
+    return origin, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def reproduce_throw(fit: mocap_fit.ThrowFit, pos: np.ndarray, times: np.ndarray, *, mass: float, radius: float):
+    """The ThrowSpec of the fitted real throw in the catcher frame, for sim_core.episode.simulate: the
+    origin is where the person stood at the first fitted sample, -Y the way they faced at the contact
+    (people turn towards the ball while it flies; the simulated catcher starts facing it)."""
+    from ...sim_core.model import BallSpec
+    from ...sim_core.throws import ThrowSpec
+    k0 = int(np.argmin(np.abs(times - fit.fit.t0)))
+    kc = int(np.argmin(np.abs(times - fit.contact_time)))
+    origin, rot = catcher_frame(pos, k0, kc)
+    release = rot @ (fit.release - origin)
+    velocity = rot @ fit.velocity
+    return ThrowSpec(tuple(release), tuple(velocity), BallSpec(mass=mass, radius=radius))
+
+
+def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
+                scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None) -> dict:
+    """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
+    that says what is wrong (bad files, --reproduce without --ball, ...)."""
+    if reproduce and not ball:
+        raise ValueError("--reproduce needs --ball FILE.csv: the throw is fitted from the ball track")
+    if reproduce and take:
+        raise ValueError("give either --take or --reproduce, not both")
+    clip, bone_map, mpos, scale = load_mocap(mocap, units=units, map_spec=map_spec)
+    times = clip.times
+    out = {"mocap": Path(mocap).name, "bone_map": bone_map.name, "units_scale": scale,
+           "mocap_frames": clip.n_frames, "mocap_fps": round(clip.fps, 3)}
+    track = fit = None
+    if ball:
+        track = mocap_fit.read_ball_csv(ball)
+        fit = mocap_fit.fit_throw(track)
+        mevent = metrics.catch_from_ball(mpos, times, track.contact_time, track.pos[track.contact_index])
+        out["fit_residual_m"] = round(fit.residual_m, 4)
+        out["fit"] = fit.to_dict()
+        try:
+            out["detected_catch_time"] = round(metrics.detect_catch(mpos, times).time, 4)
+        except metrics.CatchNotFound:
+            out["detected_catch_time"] = None
+    else:
+        mevent = metrics.detect_catch(mpos, times)
+    out["mocap_catch_time"] = round(mevent.time, 4)
+    out["mocap_catch_method"] = mevent.method
+    mfig = metrics.catch_figures(mpos, times, mevent)
+
+    result, offset = None, 0.0
+    if take:
+        from ...sim_core.result import EpisodeResult
+        result = EpisodeResult.load(take)
+    elif reproduce:
+        from ...sim_core.config import CatchConfig
+        try:
+            from ...sim_core.episode import simulate
+        except ImportError as e:
+            raise ValueError(f"--reproduce needs sim_core.episode.simulate, which this build lacks ({e})") from e
+        throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
+        out["throw"] = throw.to_dict()
+        log(f"compare: simulating the fitted throw (release {np.round(throw.release, 2)}, "
+            f"velocity {np.round(throw.velocity, 2)} m/s)")
+        result = simulate(throw, CatchConfig(), seed=seed)
+        offset = fit.fit.t0
+        if save_take:
+            result.save(save_take)
+    if result is None:
+        out.update({"catch_time_diff": None, "mpjpe_cm": None,
+                    **{k: {"sim": None, "mocap": v} for k, v in (
+                        ("hand_speed_at_catch", round(mfig.hand_speed, 4)),
+                        ("peak_hand_speed", round(mfig.peak_hand_speed, 4)),
+                        ("hand_height_at_catch", round(mfig.hand_height, 4)),
+                        ("give_m", round(mfig.give_m, 4)), ("give_s", round(mfig.give_s, 4)))}})
+        return out
+
+    out["outcome"] = result.outcome
+    tpos = take_positions(result)
+    try:
+        tevent = take_event(result, tpos)
+    except metrics.CatchNotFound as e:
+        out.update({"catch_time_diff": None, "mpjpe_cm": None, "note": f"the take has no catch to align: {e}",
+                    "hand_speed_at_catch": {"sim": None, "mocap": round(mfig.hand_speed, 4)},
+                    "give_m": {"sim": None, "mocap": round(mfig.give_m, 4)}})
+        return out
+    cmp = metrics.compare(tpos, np.asarray(result.times), tevent, mpos, times, mevent,
+                          scale_by_height=scale_by_height, take_time_offset=offset)
+    out.update(cmp.summary())
+    out["sim_catch_time"] = round(tevent.time, 4)
+    return out
+
+
+def compare_main(argv=None) -> int:
+    """Parse ``argv`` (list of str, without the program name), run, print the JSON line. Returns 0, or
+    2 with {"error": ...} printed when an input is wrong."""
+    args = build_parser().parse_args(argv)
+    try:
+        out = run_compare(mocap=args.mocap, ball=args.ball, take=args.take, reproduce=args.reproduce,
+                          units=args.units, map_spec=args.map, scale_by_height=args.scale_by_height,
+                          ball_mass=args.ball_mass, ball_radius=args.ball_radius, seed=args.seed,
+                          save_take=args.save_take)
+    except ValueError as e:
+        log(f"compare: {e}")
+        print(json.dumps({"error": str(e)}))
+        return 2
+    print(json.dumps(out))
+    return 0
+
+
+main = compare_main
