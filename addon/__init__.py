@@ -1,0 +1,39 @@
+"""Blender side of Catch Motion: scene settings, the "Catch" sidebar panel, operators and baking.
+
+Modules:
+
+- ``properties``: ``scene.catch_motion`` (CatchSettings), the throw and catch options of the panel.
+- ``scene_setup``: the bundled catcher rig (armature + mannequin), thrower and target empties, checks on
+  the armature, and the throw read from the scene (converted into the armature's frame).
+- ``bake``: writes one simulated ``EpisodeResult`` as a take: a new Action, the ball, timeline markers.
+- ``preview``: viewport objects showing the predicted ball path and the planned interception.
+- ``operators`` / ``panel``: thin UI layers over the plain functions above (the command-line entry reuses
+  those functions directly).
+"""
+
+from __future__ import annotations
+
+import bpy
+
+from . import operators, panel, properties
+
+_CLASSES = (
+    properties.CatchSettings,
+    operators.CATCH_MOTION_OT_add_catcher,
+    operators.CATCH_MOTION_OT_preview_throw,
+    operators.CATCH_MOTION_OT_generate,
+    panel.CATCH_MOTION_PT_catch,
+)
+
+
+def register():
+    for cls in _CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
+
+
+def unregister():
+    if hasattr(bpy.types.Scene, "catch_motion"):
+        del bpy.types.Scene.catch_motion
+    for cls in reversed(_CLASSES):
+        bpy.utils.unregister_class(cls)

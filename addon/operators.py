@@ -1,0 +1,91 @@
+"""Operators ``catch_motion.add_catcher``, ``catch_motion.preview_throw`` and ``catch_motion.generate``.
+
+Thin layers: each reads the scene settings, calls the plain functions of ``scene_setup``, ``preview`` and
+``bake``, and reports. Everything that can fail (checks, planning, simulation) runs before any Blender
+data is created, so a cancelled operator leaves the file as it was.
+"""
+
+from __future__ import annotations
+
+import bpy
+
+from . import bake, preview, scene_setup
+from .scene_setup import describe_error
+
+
+def _active(context):
+    return context.view_layer.objects.active
+
+
+def take_summary(take, result) -> str:
+    """One line for the panel and the status bar about a baked take."""
+    text = f"{take.name}: {result.outcome}"
+    if result.outcome == "caught":
+        text += f" ({result.strategy} hand{'s' if result.strategy == 'both' else ''}) at frame {take.catch_frame}"
+    elif result.reason:
+        text += f" ({result.reason})"
+    return text
+
+
+class CATCH_MOTION_OT_add_catcher(bpy.types.Operator):
+    """Add the bundled catcher rig at the 3D cursor, with a thrower and a target to aim the throw"""
+
+    bl_idname = "catch_motion.add_catcher"
+    bl_label = "Add Catcher"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        objs = scene_setup.add_catcher(context, location=tuple(context.scene.cursor.location))
+        self.report({'INFO'}, f"Added '{objs.armature.name}' with '{objs.thrower.name}' and '{objs.target.name}'")
+        return {'FINISHED'}
+
+
+class CATCH_MOTION_OT_preview_throw(bpy.types.Operator):
+    """Show the predicted ball path and the planned interception point for the active catcher"""
+
+    bl_idname = "catch_motion.preview_throw"
+    bl_label = "Preview Throw"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        settings = context.scene.catch_motion
+        try:
+            armature = scene_setup.check_armature(_active(context))
+            request = scene_setup.request_from_settings(context, armature)
+            from ..sim_core.planner import plan as plan_throw
+            plan = plan_throw(request.throw, request.config)
+        except ValueError as e:
+            self.report({'ERROR'}, describe_error(e))
+            return {'CANCELLED'}
+        preview.draw_preview(armature, request.throw, plan, ball_radius=request.throw.ball.radius)
+        settings.plan_text = preview.plan_summary(plan)
+        settings.plan_strategy = "" if plan.declined else plan.strategy
+        settings.plan_time = 0.0 if plan.declined else float(plan.interception_time)
+        _active(context).select_set(True)
+        self.report({'WARNING'} if plan.declined else {'INFO'}, settings.plan_text)
+        return {'FINISHED'}
+
+
+class CATCH_MOTION_OT_generate(bpy.types.Operator):
+    """Simulate the catch and bake it as a new take (action, ball and markers) on the active armature"""
+
+    bl_idname = "catch_motion.generate"
+    bl_label = "Generate Catch"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        settings = context.scene.catch_motion
+        try:
+            armature = scene_setup.check_armature(_active(context))
+            request = scene_setup.request_from_settings(context, armature)
+            from ..sim_core.episode import simulate
+            result = simulate(request.throw, request.config, seed=request.seed)
+            bake.check_result(result)
+        except ValueError as e:
+            self.report({'ERROR'}, describe_error(e))
+            return {'CANCELLED'}
+        take = bake.bake_take(armature, result, scene=context.scene)
+        settings.last_result = take_summary(take, result)
+        self.report({'INFO'} if result.outcome == "caught" else {'WARNING'}, settings.last_result)
+        return {'FINISHED'}
+

@@ -1,0 +1,54 @@
+"""The "Catch" panel in the 3D View sidebar (View3D > Sidebar > Catch)."""
+
+from __future__ import annotations
+
+import bpy
+
+
+class CATCH_MOTION_PT_catch(bpy.types.Panel):
+    """Set up a throw, preview it and generate the catch"""
+
+    bl_label = "Catch Motion"
+    bl_idname = "CATCH_MOTION_PT_catch"
+    bl_space_type = 'VIEW_3D'
+    bl_region_type = 'UI'
+    bl_category = "Catch"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.catch_motion
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+
+        layout.operator("catch_motion.add_catcher", icon='ARMATURE_DATA')
+        active = context.view_layer.objects.active
+        if active is None or active.type != 'ARMATURE':
+            layout.label(text="Select the catcher armature", icon='INFO')
+
+        box = layout.box()
+        box.label(text="Throw", icon='FORCE_FORCE')
+        box.prop(settings, "thrower")
+        box.prop(settings, "target")
+        box.prop(settings, "flight_time")
+        box.prop(settings, "ball_mass")
+        box.prop(settings, "ball_radius")
+
+        box = layout.box()
+        box.label(text="Catch", icon='VIEW_PAN')
+        box.prop(settings, "strategy")
+        box.prop(settings, "f_max")
+        box.prop(settings, "seed")
+        box.label(text=f"Frame rate: {context.scene.render.fps / context.scene.render.fps_base:g} fps (scene)")
+
+        row = layout.row(align=True)
+        row.operator("catch_motion.preview_throw", icon='HIDE_OFF')
+        row.operator("catch_motion.generate", icon='PLAY')
+
+        if settings.plan_text:
+            col = layout.column(align=True)
+            col.label(text=f"Plan: {settings.plan_text}")
+            if settings.plan_strategy:
+                col.label(text=f"Hands: {settings.plan_strategy}, time to interception "
+                               f"{settings.plan_time:.2f} s")
+        if settings.last_result:
+            layout.label(text=f"Last: {settings.last_result}")
