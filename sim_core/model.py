@@ -82,7 +82,7 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     equality = ET.SubElement(root, "equality")
     for side in SIDES:
         ET.SubElement(equality, "weld", name=f"grasp.{side}", body1=f"hand.{side}", body2="ball",
-                      active="false", solref="0.01 1")
+                      active="false", solref="0.02 1")
     return ET.tostring(root, encoding="unicode")
 
 
@@ -149,3 +149,42 @@ class Layout:
     def index(self, hinge: str) -> int:
         """Position of a hinge name in the 29-hinge order."""
         return self.hinges.index(hinge)
+
+
+PARENT = {
+    "pelvis": None, "torso": "pelvis", "head": "torso",
+    "upper_arm.L": "torso", "forearm.L": "upper_arm.L", "hand.L": "forearm.L",
+    "upper_arm.R": "torso", "forearm.R": "upper_arm.R", "hand.R": "forearm.R",
+    "thigh.L": "pelvis", "shin.L": "thigh.L", "foot.L": "shin.L",
+    "thigh.R": "pelvis", "shin.R": "thigh.R", "foot.R": "shin.R",
+}
+# Where each bone's tail lies relative to its head in the rest pose (m, catcher frame), for bodies whose
+# tail is not the origin of a single child.
+_TAIL_OFFSET = {"head": (0.0, 0.0, 0.24), "hand.L": (0.0, 0.0, -0.18), "hand.R": (0.0, 0.0, -0.18),
+                "foot.L": (0.0, -0.2, -0.05), "foot.R": (0.0, -0.2, -0.05)}
+_TAIL_CHILD = {"pelvis": "torso", "torso": "head", "upper_arm.L": "forearm.L", "forearm.L": "hand.L",
+               "upper_arm.R": "forearm.R", "forearm.R": "hand.R", "thigh.L": "shin.L", "shin.L": "foot.L",
+               "thigh.R": "shin.R", "shin.R": "foot.R"}
+
+
+def rest_frames(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """World position (15, 3) m and orientation (15, 4) wxyz of each body in BODY_NAMES at rest (qpos0)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    ids = [model.body(n).id for n in BODY_NAMES]
+    return data.xpos[ids].copy(), data.xquat[ids].copy()
+
+
+def skeleton(model: mujoco.MjModel) -> list[dict]:
+    """Bones of the bundled rig: [{"name", "parent", "head": (3,), "tail": (3,)}] in BODY_NAMES order.
+
+    Heads are the body origins (joint centres) at rest; tails point to the child joint or along the
+    segment. Bone names equal body names.
+    """
+    pos, _ = rest_frames(model)
+    at = dict(zip(BODY_NAMES, pos))
+    bones = []
+    for name in BODY_NAMES:
+        tail = at[_TAIL_CHILD[name]] if name in _TAIL_CHILD else at[name] + np.array(_TAIL_OFFSET[name])
+        bones.append({"name": name, "parent": PARENT[name], "head": tuple(at[name]), "tail": tuple(tail)})
+    return bones

@@ -1,0 +1,136 @@
+"""Low-level controllers of thesis section 3: PD servos and Jacobian-transpose virtual forces.
+
+Every output is a vector of joint torques on the character's 29 hinges (N m, shape (29,), in the order
+of ``Layout.hinges``). Nothing here touches the root's six degrees of freedom or applies an external force:
+a "virtual force" is only a way to compute hinge torques (tau = J^T F, thesis Eq. 3.2).
+
+The PD part (thesis Eq. 3.1) runs inside MuJoCo's actuators at every physics step, with its damping
+integrated implicitly; the feed-forward torques computed here are added to it through the actuator
+control: force = kp (ctrl - q) - kd qdot with ctrl = q_des + tau_ff / kp, clamped to the torque limit.
+
+For a hinge j with world axis w_j through the point a_j, moving the subtree of its body:
+  - virtual force F at a point p carried by the subtree (a hand):      tau_j = w_j . ((p - a_j) x F)
+  - anti-gravity of that subtree (mass m_s, centre c_s):               tau_j = -w_j . ((c_s - a_j) x m_s g)
+  - virtual force F on the whole-body COM c with the foot as the base: the rest of the body turns about
+    the hinge the other way, so tau_j = -(M/M) w_j . ((c - a_j) x F) + (m_s/M) w_j . ((c_s - a_j) x F).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from .model import Layout
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+_I1, _I2 = [1, 2, 0], [2, 0, 1]
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product a_i x b_i of (n, 3) arrays (b may be (3,)); cheaper than np.cross here."""
+    b = np.asarray(b)
+    if b.ndim == 1:
+        return a[:, _I1] * b[_I2] - a[:, _I2] * b[_I1]
+    return a[:, _I1] * b[:, _I2] - a[:, _I2] * b[:, _I1]
+
+
+class Kinematics:
+    """The per-tick quantities the controllers need, read once from ``data`` after kinematics are current.
+
+    axis (29, 3) world hinge axes; anchor (29, 3) m hinge points; sub_mass (29,) kg of the subtree each
+    hinge moves; com (3,) m and com_vel (3,) m/s of the character; q, qd (29,) hinge angles rad, rates
+    rad/s. Lever matrices, so that a torque is one product with a force F (3,) N:
+    lever_com (29, 3) = w_j x (c - a_j) and lever_sub (29, 3) = w_j x (c_s - a_j), giving
+    w_j . ((c - a_j) x F) = lever_com[j] . F.
+    """
+
+    def __init__(self, model: mujoco.MjModel, layout: Layout):
+        self.model, self.layout = model, layout
+        self.sub_mass = model.body_subtreemass[layout.jnt_body].copy()
+        self.sub_share = self.sub_mass / layout.mass
+
+    def update(self, data: mujoco.MjData) -> "Kinematics":
+        L = self.layout
+        self.axis = data.xaxis[L.jnt]
+        self.anchor = data.xanchor[L.jnt]
+        mujoco.mj_subtreeVel(self.model, data)
+        self.com = data.subtree_com[L.pelvis].copy()
+        self.com_vel = data.subtree_linvel[L.pelvis].copy()
+        self.lever_com = cross_rows(self.axis, self.com - self.anchor)
+        self.lever_sub = cross_rows(self.axis, data.subtree_com[L.jnt_body] - self.anchor)
+        self.q = data.qpos[L.qpos]
+        self.qd = data.qvel[L.dof]
+        return self
+
+
+def anti_gravity(kin: Kinematics) -> np.ndarray:
+    """Torques that cancel gravity on every segment, each hinge holding the subtree it carries (thesis 3.2.3):
+    tau_j = -w_j . ((c_s - a_j) x m_s g)."""
+    return -kin.sub_mass * (kin.lever_sub @ GRAVITY)
+
+
+def com_force(kin: Kinematics, force: np.ndarray, hinges: np.ndarray) -> np.ndarray:
+    """Torques on ``hinges`` (a stance leg chain) realising virtual force ``force`` (3,) N on the COM,
+    with the stance foot as the fixed base of the chain (thesis 3.2.4, Eq. 3.6)."""
+    tau = np.zeros(len(kin.axis))
+    tau[hinges] = kin.sub_share[hinges] * (kin.lever_sub[hinges] @ force) - kin.lever_com[hinges] @ force
+    return tau
+
+
+def point_force(kin: Kinematics, point: np.ndarray, force: np.ndarray, hinges: np.ndarray) -> np.ndarray:
+    """Torques on ``hinges`` realising virtual force ``force`` (3,) N at ``point`` (3,) m carried by the
+    chain's end (a hand: thesis 3.2.5, Eq. 3.7)."""
+    tau = np.zeros(len(kin.axis))
+    tau[hinges] = cross_rows(kin.axis[hinges], point - kin.anchor[hinges]) @ force
+    return tau
+
+
+def world_torque(kin: Kinematics, torque: np.ndarray, hinges: np.ndarray) -> np.ndarray:
+    """Hinge torques on ``hinges`` (one joint's 1-3 hinges) whose combined torque on the child is close to
+    the world torque vector ``torque`` (3,) N m (J^T of the angular velocity: tau_j = w_j . T)."""
+    tau = np.zeros(len(kin.axis))
+    tau[hinges] = kin.axis[hinges] @ torque
+    return tau
+
+
+def pd_force(kp: float, kd: float, target, current, target_vel, current_vel) -> np.ndarray:
+    """Virtual spring-damper force kp (x* - x) + kd (v* - v): (3,) N (thesis Eqs. 3.6, 3.7)."""
+    return kp * (np.asarray(target) - current) + kd * (np.asarray(target_vel) - current_vel)
+
+
+def orientation_error(q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Rotation vector (3,) rad, world frame, that turns orientation ``q`` into ``q_target`` (wxyz)."""
+    q_inv = np.array([q[0], -q[1], -q[2], -q[3]])
+    dq = np.empty(4)
+    mujoco.mju_mulQuat(dq, q_target, q_inv)
+    if dq[0] < 0:
+        dq = -dq
+    err = np.empty(3)
+    mujoco.mju_quat2Vel(err, dq, 1.0)
+    return err
+
+
+class Servo:
+    """Writes PD targets, gains and feed-forward torques into the character's actuators.
+
+    kp (29,) N m/rad and kd (29,) N m s/rad; ``command(q_des, tau_ff)`` sets each actuator so that its
+    force is kp (q_des - q) - kd qdot + tau_ff, clamped to the hinge's torque limit by MuJoCo.
+    """
+
+    def __init__(self, model: mujoco.MjModel, layout: Layout):
+        self.model, self.layout = model, layout
+        self.kp = np.ones(len(layout.hinges))
+        self.kd = np.ones(len(layout.hinges))
+
+    def set_gains(self, kp: np.ndarray, kd: np.ndarray) -> None:
+        """Install per-hinge gains (29,) into the model's actuators (kp > 0 required)."""
+        act = self.layout.act
+        self.kp, self.kd = np.asarray(kp, float).copy(), np.asarray(kd, float).copy()
+        self.model.actuator_gainprm[act, 0] = self.kp
+        self.model.actuator_biasprm[act, 1] = -self.kp
+        self.model.actuator_biasprm[act, 2] = -self.kd
+
+    def command(self, data: mujoco.MjData, q_des: np.ndarray, tau_ff: np.ndarray) -> None:
+        data.ctrl[self.layout.act] = q_des + tau_ff / self.kp

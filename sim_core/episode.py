@@ -1,0 +1,327 @@
+"""One catch episode: the simulation loop, the grasp, outcome classification and recording.
+
+``simulate(throw, config, seed=...)`` runs the whole thing and returns an ``EpisodeResult``. The loop
+steps MuJoCo at its 2 ms timestep and runs the controllers every ``CONTROL_EVERY`` steps (125 Hz); the PD
+part of every hinge servo runs inside MuJoCo at every step. The only randomness is the catcher's visual
+reaction time, drawn from ``numpy.random.default_rng(seed)``: the same throw, seed and policy give the
+same result bit for bit.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from . import __version__
+from .config import CatchConfig
+from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
+from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
+from .result import PHASES, EpisodeResult
+from .skills import Command, HandTarget, WholeBody
+from .throws import ThrowSpec
+
+CONTROL_EVERY = 4          # physics steps per controller tick
+SETTLE_SECONDS = 1.5       # standing settle before the first episode (cached per ball)
+FALL_PELVIS_HEIGHT = 0.6   # m
+HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as held
+HOLD_WITHIN = 0.3          # s after contact
+GRIP_FORCE = 150.0         # N, the grasp breaks if holding the ball needs more than this
+REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
+
+
+@functools.lru_cache(maxsize=8)
+def standing_state(ball: BallSpec) -> tuple[np.ndarray, np.ndarray, float]:
+    """qpos, qvel and COM height of the catcher after settling in the standing pose (ball parked)."""
+    model = load_model(ball)
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    body = WholeBody(model, layout)
+    data.qpos[layout.qpos] = body.q_stand
+    bend = np.radians(body.gains["stand"]["knee_bend_deg"])
+    data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
+    park_ball(data, layout)
+    mujoco.mj_forward(model, data)
+    for i in range(int(SETTLE_SECONDS / model.opt.timestep)):
+        mujoco.mj_step1(model, data)
+        if i % CONTROL_EVERY == 0:
+            body.step(data, Command())
+        mujoco.mj_step2(model, data)
+    park_ball(data, layout)
+    return data.qpos.copy(), data.qvel.copy(), float(data.subtree_com[layout.pelvis][2])
+
+
+def park_ball(data: mujoco.MjData, layout: Layout) -> None:
+    """Put the ball out of the way, at rest on the floor far behind the catcher."""
+    a, d = layout.ball_qpos, layout.ball_dof
+    data.qpos[a:a + 7] = [0.0, 50.0, 0.2, 1.0, 0.0, 0.0, 0.0]
+    data.qvel[d:d + 6] = 0.0
+
+
+class Episode:
+    """State of one running episode; ``run()`` returns its EpisodeResult. Use ``simulate()``."""
+
+    def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None):
+        self.throw, self.config, self.seed = throw, config, int(seed)
+        self.schedule = schedule or FixedSchedule()
+        self.model = load_model(throw.ball)
+        self.data = mujoco.MjData(self.model)
+        self.layout = L = Layout(self.model)
+        self.body = WholeBody(self.model, L)
+        qpos, qvel, com_height = standing_state(throw.ball)
+        self.data.qpos[:], self.data.qvel[:] = qpos, qvel
+        self.body.standing_com_height = com_height
+        a, d = L.ball_qpos, L.ball_dof
+        self.data.qpos[a:a + 3] = throw.release
+        self.data.qvel[d:d + 3] = throw.velocity
+        mujoco.mj_forward(self.model, self.data)
+        rng = np.random.default_rng(self.seed)
+        self.reaction = float(rng.uniform(*REACTION))
+        self.plan: Plan = plan(throw, config)
+        self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
+        self.phase = "ready"
+        self.phase_log = [["ready", 0.0]]
+        self.contact_time = None
+        self.grasped = {}                 # side -> True while welded
+        self.give = None
+        self.fell_at = None
+        self.fall_reason = ""
+        self.held_at = None               # time the ball's speed relative to the hand fell below HOLD_SPEED
+        self.dropped = False
+        self.max_external = 0.0
+        self.max_torque_fraction = 0.0
+        self.peak_hand_force = 0.0
+        self.hand_travel = 0.0
+        self.frames = []
+
+    # ---- the loop ---------------------------------------------------------------------------------
+
+    def run(self) -> EpisodeResult:
+        m, d, cfg = self.model, self.data, self.config
+        wall = time.perf_counter()
+        dt = m.opt.timestep
+        next_frame = 0
+        step = 0
+        while True:
+            t = d.time
+            if t >= next_frame / cfg.fps - 0.5 * dt:
+                self.record()
+                next_frame += 1
+            if self.finished(t):
+                break
+            mujoco.mj_step1(m, d)
+            if step % CONTROL_EVERY == 0:
+                self.control(t)
+            mujoco.mj_step2(m, d)
+            step += 1
+            self.after_step()
+        return self.result(time.perf_counter() - wall)
+
+    def finished(self, t: float) -> bool:
+        if t >= self.config.max_time:
+            return True
+        if self.fell_at is not None:
+            return t >= self.fell_at + 0.5
+        if self.contact_time is not None:
+            return t >= self.contact_time + self.config.hold
+        ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
+        t_plane = self.throw.time_at_plane(0.0)
+        past = (not math.isfinite(t_plane)) or t > max(t_plane, self.plan.interception_time) + 0.6
+        return past and ball[2] < 0.5
+
+    def control(self, t: float) -> None:
+        """One controller tick: phase decisions, then the skills' torques."""
+        L, d = self.layout, self.data
+        command = Command()
+        if self.sides and t >= self.reaction:
+            if self.give is None:
+                t_ball = self.plan.interception_time - t
+                palm = np.mean([d.site_xpos[L.palm[s]] for s in self.sides], axis=0)
+                goal = np.mean([self.plan.hands[s] for s in self.sides], axis=0)
+                if self.phase != "adapting" and self.schedule.move_on(
+                        self.phase, t_ball, float(np.linalg.norm(palm - goal)), 0.0):
+                    self.enter(next_phase(self.phase), t)
+                kp, kd = self.hand_gains(self.phase)
+                for s in self.sides:
+                    command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd)
+            else:
+                kp, kd = self.hand_gains("catching")
+                pos, vel = self.give.target(t - self.contact_time)
+                offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
+                for s in self.sides:
+                    command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
+        self.body.step(d, command)
+        self.measure()
+
+    def hand_gains(self, phase: str) -> tuple[float, float]:
+        """Hand virtual-spring gains (kp N/m, kd N s/m) of ``phase``: Table 4.1 times the hand scale."""
+        gains = self.body.gains
+        scale = gains["phase_scale"]["hand_scale"]
+        return gains["phases"][phase]["hand_kp"] * scale, gains["phases"][phase]["hand_kd"] * scale
+
+    def enter(self, phase: str, t: float) -> None:
+        if phase != self.phase:
+            self.phase = phase
+            self.phase_log.append([phase, t])
+
+    def after_step(self) -> None:
+        """Per physics step: grasp on contact, hold check, force bookkeeping."""
+        d, L = self.data, self.layout
+        t = d.time
+        ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
+        if self.sides and not self.dropped:
+            near = min(np.linalg.norm(ball - d.xpos[L.hand[s]]) for s in self.sides) < 0.4
+            if near:
+                for s in self.sides:
+                    if not self.grasped.get(s) and self.touching(L.hand_geom[s]):
+                        self.grasp(s, t)
+        if self.grasped and not self.dropped:
+            force = self.ball_force()
+            self.peak_hand_force = max(self.peak_hand_force, force)
+            if force > GRIP_FORCE:
+                self.release()
+            else:
+                hand = self.layout.hand[next(iter(self.grasped))]
+                rel = self.ball_velocity() - self.body_velocity(hand, ball)
+                if self.held_at is None and np.linalg.norm(rel) < HOLD_SPEED:
+                    self.held_at = t
+                if self.give is not None:
+                    palm = d.site_xpos[L.palm[next(iter(self.grasped))]]
+                    self.hand_travel = max(self.hand_travel, float(np.linalg.norm(palm - self.give.start)))
+        if self.fell_at is None:
+            reason = self.fall_check()
+            if reason:
+                self.fell_at, self.fall_reason = t, reason
+
+    # ---- contacts, grasp, forces -----------------------------------------------------------------
+
+    def touching(self, geom: int) -> bool:
+        d = self.data
+        if d.ncon == 0:
+            return False
+        pairs = d.contact.geom[:d.ncon]
+        ball = self.layout.ball_geom
+        return bool(np.any(((pairs[:, 0] == ball) & (pairs[:, 1] == geom)) |
+                           ((pairs[:, 1] == ball) & (pairs[:, 0] == geom))))
+
+    def grasp(self, side: str, t: float) -> None:
+        """Weld the ball to the hand in their current relative pose (the hands have no fingers)."""
+        m, d, L = self.model, self.data, self.layout
+        eq = L.grasp[side]
+        hand, ball = L.hand[side], L.ball
+        rot = d.xmat[hand].reshape(3, 3)
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = rot.T @ (d.xpos[ball] - d.xpos[hand])
+        q_inv = np.zeros(4)
+        mujoco.mju_negQuat(q_inv, d.xquat[hand])
+        rel = np.zeros(4)
+        mujoco.mju_mulQuat(rel, q_inv, d.xquat[ball])
+        m.eq_data[eq, 6:10] = rel
+        d.eq_active[eq] = 1
+        self.grasped[side] = True
+        if self.contact_time is None:
+            self.contact_time = t
+            self.enter("catching", t)
+            palm = d.site_xpos[L.palm[side]]
+            self.give = Give.at_contact(palm, self.ball_velocity(), self.throw.ball.mass, self.config.f_max)
+
+    def release(self) -> None:
+        for side in self.grasped:
+            self.data.eq_active[self.layout.grasp[side]] = 0
+        self.dropped = True
+
+    def ball_velocity(self) -> np.ndarray:
+        dof = self.layout.ball_dof
+        return self.data.qvel[dof:dof + 3].copy()
+
+    def ball_force(self) -> float:
+        """|F| N of everything but gravity acting on the ball (the hands, through contact and grasp)."""
+        dof = self.layout.ball_dof
+        acc = self.data.qacc[dof:dof + 3] - self.model.opt.gravity
+        return float(self.throw.ball.mass * np.linalg.norm(acc))
+
+    def body_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
+        """World velocity (3,) m/s of ``point`` moving with ``body``."""
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
+        return vel[3:] + np.cross(vel[:3], point - self.data.xpos[body])
+
+    def fall_check(self) -> str:
+        d, L = self.data, self.layout
+        if d.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
+            return "the pelvis dropped below 0.6 m"
+        if d.ncon:
+            pairs = d.contact.geom[:d.ncon]
+            feet = (L.foot_geom["L"], L.foot_geom["R"])
+            for a, b in pairs:
+                other = b if a == L.floor_geom else a if b == L.floor_geom else None
+                if other is not None and other in L.char_geoms and other not in feet:
+                    return f"the {self.model.geom(other).name} touched the ground"
+        return ""
+
+    def measure(self) -> None:
+        """Honesty bookkeeping: external forces on the character (must stay 0) and torque use."""
+        d, L = self.data, self.layout
+        external = max(float(np.abs(d.xfrc_applied[L.bodies]).max()), float(np.abs(d.qfrc_applied).max()))
+        self.max_external = max(self.max_external, external)
+        fraction = float(np.max(np.abs(d.actuator_force[L.act]) / L.torque_limit))
+        self.max_torque_fraction = max(self.max_torque_fraction, fraction)
+
+    def record(self) -> None:
+        d, L = self.data, self.layout
+        self.frames.append((d.time, d.xpos[L.bodies].copy(), d.xquat[L.bodies].copy(),
+                            d.qpos[L.ball_qpos:L.ball_qpos + 3].copy(), PHASES.index(self.phase)))
+
+    # ---- outcome ---------------------------------------------------------------------------------
+
+    def outcome(self) -> tuple[str, str]:
+        if self.plan.declined:
+            return "declined", self.plan.reason
+        if self.fell_at is not None:
+            return "fell", self.fall_reason
+        if self.contact_time is None:
+            return "missed", "the hands never touched the ball"
+        if self.dropped:
+            return "missed", f"the ball slipped: holding it needed more than {GRIP_FORCE:.0f} N"
+        if self.held_at is None or self.held_at > self.contact_time + HOLD_WITHIN:
+            return "missed", "the ball did not come to rest in the hand within 0.3 s"
+        if self.data.time < self.contact_time + 0.5:
+            return "missed", "the episode ended less than 0.5 s after contact"
+        return "caught", ""
+
+    def result(self, wall_seconds: float) -> EpisodeResult:
+        times, pos, quat, ball, phase = (np.array(x) for x in zip(*self.frames))
+        rest_pos, rest_quat = rest_frames(self.model)
+        outcome, reason = self.outcome()
+        log = self.phase_log + [[None, float(self.data.time)]]
+        phases = [{"phase": p, "start": round(s, 4), "end": round(log[i + 1][1], 4)}
+                  for i, (p, s) in enumerate(log[:-1])]
+        give = self.give.distance if self.give else None
+        diagnostics = {
+            "max_external_force": self.max_external,
+            "max_torque_fraction": round(self.max_torque_fraction, 4),
+            "peak_hand_force": round(self.peak_hand_force, 3),
+            "hand_travel": round(self.hand_travel, 4),
+            "stopping_distance": None if give is None else round(give, 4),
+            "reaction_time": round(self.reaction, 4),
+            "sim_seconds": round(float(self.data.time), 4),
+            "wall_seconds": round(wall_seconds, 4),
+        }
+        return EpisodeResult(
+            fps=self.config.fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat,
+            rest_pos=rest_pos, rest_quat=rest_quat, ball_pos=ball, phase=phase.astype(np.uint8),
+            outcome=outcome, strategy=self.plan.strategy, reason=reason,
+            catch_time=None if self.contact_time is None else round(float(self.contact_time), 4),
+            interception_point=np.asarray(self.plan.interception_point, float),
+            interception_com=np.asarray(self.plan.interception_com, float), phases=phases,
+            diagnostics=diagnostics, throw=self.throw.to_dict(), seed=self.seed,
+            policy=self.schedule.name, version=__version__)
+
+
+def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,
+             schedule=None) -> EpisodeResult:
+    """Simulate one catch of ``throw`` and return its result (see EpisodeResult)."""
+    return Episode(throw, config, seed, schedule).run()

@@ -1,0 +1,184 @@
+"""Catch planning (thesis chapter 4): strategy, interception point, standing point, phase targets.
+
+``plan(throw, config)`` looks at the predicted ball path once, right after release, and chooses
+  - the strategy: left hand for balls passing on the catcher's left (+X), right hand on the right, both
+    hands near the midline (thesis 4.2.2);
+  - the interception hand position q* on the path: q* = argmin alpha E_d + beta E_t over the reachable
+    part of the path (Eq. 4.3), E_d the squared distance from the hand's comfortable point, E_t = -time
+    the ball needs to get there (later points leave more time);
+  - the interception COM position: where the body stands when the hand meets q*.
+A ball with no reachable point is declined, with the reason (the thesis' reachability rule).
+
+``PhaseTargets`` gives, for each phase, where the hands and COM should go and with which gains
+(Table 4.1 data in rigs/catcher/gains.toml); ``FixedSchedule`` moves on to the next phase by
+documented thresholds on the ball's time to interception.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import CatchConfig
+from .result import PHASES
+from .throws import ThrowSpec
+
+SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
+COMFORT = np.array([0.0, -0.38, -0.12])   # m, comfortable hand point relative to the shoulder
+BOTH_CENTRE = np.array([0.0, -0.40, 1.30])  # m, where two hands meet most comfortably
+REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
+NEAREST = 0.3         # m, nearest palm distance from the shoulder (closer is inside the chest)
+FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
+BOTH_REACH = 0.55     # m, farthest two-hand point from BOTH_CENTRE
+HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
+MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
+EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
+TWO_HAND_GAP = 0.05   # m, each palm sits this far beside the ball centre when catching with both hands
+STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The plan of one catch. strategy "left" | "right" | "both"; interception_point (3,) m (ball centre
+    at interception); interception_time s after release; interception_com (3,) m; hands: side -> palm
+    target (3,) m at interception; declined and reason."""
+
+    strategy: str
+    interception_point: np.ndarray
+    interception_time: float
+    interception_com: np.ndarray
+    hands: dict
+    declined: bool = False
+    reason: str = ""
+
+
+def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
+    """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3)."""
+    if forced != "auto":
+        return {"left": "left", "right": "right", "both": "both"}[forced]
+    t = throw.time_at_plane(0.0)
+    x = float(throw.position(t if math.isfinite(t) else 1.0)[0])
+    if abs(x) < MIDLINE:
+        return "both"
+    return "left" if x > 0 else "right"
+
+
+def sides_of(strategy: str) -> tuple[str, ...]:
+    return {"left": ("L",), "right": ("R",), "both": ("L", "R")}[strategy]
+
+
+def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float = 1.0,
+         beta: float = 0.15) -> Plan:
+    """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring)."""
+    strategy = choose_strategy(throw, config.strategy)
+    t_plane = throw.time_at_plane(0.0)
+    t_end = min(t_plane + 0.15, config.max_time) if math.isfinite(t_plane) else config.max_time
+    times = np.arange(EARLIEST, max(t_end, EARLIEST) + 1e-9, 0.005)
+    path = throw.position(times)
+    if strategy == "both":
+        anchor, comfort, reach = BOTH_CENTRE, BOTH_CENTRE, BOTH_REACH
+    else:
+        side = sides_of(strategy)[0]
+        anchor, comfort, reach = SHOULDER[side], SHOULDER[side] + COMFORT, REACH
+    dist = np.linalg.norm(path - anchor, axis=1)
+    ok = ((dist <= reach) & (dist >= NEAREST * (strategy != "both")) & (path[:, 1] <= FRONT)
+          & (path[:, 2] >= HEIGHT_LIMITS[0]) & (path[:, 2] <= HEIGHT_LIMITS[1]))
+    standing_com = STANDING_COM.copy()
+    if not ok.any():
+        i = int(np.argmin(dist))
+        reason = (f"the ball passes {dist[i] - reach:.2f} m beyond the {strategy} reach at "
+                  f"{path[i].round(2).tolist()} m; it cannot be caught standing")
+        if times.size == 0 or t_end <= EARLIEST:
+            reason = f"the ball arrives {t_end:.2f} s after release, too soon to react (at least {EARLIEST} s)"
+        return Plan(strategy, path[i], float(times[i]), standing_com, {}, True, reason)
+    energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
+    energy[~ok] = np.inf
+    i = int(np.argmin(energy))
+    point = path[i]
+    return Plan(strategy, point, float(times[i]), standing_com, palm_targets(strategy, point, throw, times[i]))
+
+
+def palm_targets(strategy: str, point: np.ndarray, throw: ThrowSpec, t: float) -> dict:
+    """Palm positions (3,) m that put the hand(s) on the ball's path at ``point``. One hand: the palm at
+    the ball centre. Both hands: palms beside the ball, across its direction of flight."""
+    if strategy != "both":
+        return {sides_of(strategy)[0]: point.copy()}
+    v = throw.velocity_at(t)
+    across = np.cross(v, [0.0, 0.0, 1.0])
+    n = np.linalg.norm(across)
+    across = across / n if n > 1e-6 else np.array([1.0, 0.0, 0.0])
+    if across[0] < 0:
+        across = -across   # +X is the catcher's left
+    return {"L": point + TWO_HAND_GAP * across, "R": point - TWO_HAND_GAP * across}
+
+
+# ---- phases -----------------------------------------------------------------------------------------
+
+READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12])}  # m, thesis 4.2.1
+
+
+class FixedSchedule:
+    """The baseline phase timing: move on from ready when the ball is ``reach_at`` s from interception,
+    from reaching when it is ``adapt_at`` s away. The catching phase starts at contact (not chosen)."""
+
+    name = "fixed"
+
+    def __init__(self, reach_at: float = 0.6, adapt_at: float = 0.3):
+        self.reach_at, self.adapt_at = reach_at, adapt_at
+
+    def move_on(self, phase: str, t_ball: float, d_hand: float, d_com: float) -> bool:
+        """Whether to leave ``phase`` now, given the ball's time to interception ``t_ball`` s."""
+        if phase == "ready":
+            return t_ball <= self.reach_at
+        if phase == "reaching":
+            return t_ball <= self.adapt_at
+        return False
+
+
+def next_phase(phase: str) -> str:
+    i = PHASES.index(phase)
+    return PHASES[min(i + 1, PHASES.index("adapting"))]
+
+
+def hand_goal(phase: str, side: str, plan_: Plan) -> np.ndarray:
+    """Palm target (3,) m of ``side`` in ``phase`` before contact: the ready pose in front of the chest,
+    then part way (reaching) and all the way (adapting) to the interception palm target."""
+    final = plan_.hands[side]
+    if phase == "ready":
+        return READY_HAND[side]
+    if phase == "reaching":
+        return READY_HAND[side] + 0.75 * (final - READY_HAND[side])
+    return final
+
+
+@dataclass
+class Give:
+    """The catching phase's give (thesis Eqs. 4.1-4.2): after contact the palm travels with the ball along
+    its incoming direction ``u`` (3,) over d_s = m v^2 / (2 F_max) m, decelerating uniformly, then holds.
+
+    start (3,) m palm at contact; speed v m/s of the ball at contact; distance d_s m.
+    """
+
+    start: np.ndarray
+    u: np.ndarray
+    speed: float
+    distance: float
+
+    @classmethod
+    def at_contact(cls, palm: np.ndarray, ball_vel: np.ndarray, mass: float, f_max: float) -> "Give":
+        speed = float(np.linalg.norm(ball_vel))
+        u = ball_vel / speed if speed > 1e-6 else np.zeros(3)
+        return cls(palm.copy(), u, speed, mass * speed**2 / (2.0 * f_max))
+
+    def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Palm position (3,) m and velocity (3,) m/s ``t`` s after contact."""
+        if self.speed <= 1e-6 or self.distance <= 0:
+            return self.start, np.zeros(3)
+        decel = self.speed**2 / (2.0 * self.distance)
+        t_stop = self.speed / decel
+        tc = min(t, t_stop)
+        s = self.speed * tc - 0.5 * decel * tc**2
+        v = self.speed - decel * tc
+        return self.start + s * self.u, v * self.u
