@@ -24,6 +24,7 @@ A parent that is not simulated is taken as following its own parent at rest.
 from __future__ import annotations
 
 import json
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -238,6 +239,14 @@ def _phase_changes(result) -> list[tuple[int, str]]:
     return [(f, PHASES[phase[f]]) for f in range(1, len(phase)) if phase[f] != phase[f - 1]]
 
 
+def catch_frame_index(result) -> int | None:
+    """Result frame of the catch: the first output frame at or after the catch time (the ball is in the
+    hand there; rounding to the nearest frame can land just before contact). None if not caught."""
+    if result.catch_time is None:
+        return None
+    return min(int(math.ceil(result.catch_time * result.fps - 1e-6)), len(result.times) - 1)
+
+
 def result_info(result, *, take: str, frame_start: int, catch_frame: int | None) -> dict:
     """The ``catch_motion_result`` object stored on the action."""
     return {
@@ -273,7 +282,8 @@ def bake_take(armature, result, *, scene=None, frame_start: int | None = None, n
     channels = pose_channels(armature, result)         # all numbers first: nothing is created on failure
     n = len(result.times)
     frames = frame_start + np.arange(n, dtype=float)
-    catch_frame = None if result.catch_frame is None else frame_start + min(result.catch_frame, n - 1)
+    catch_index = catch_frame_index(result)
+    catch_frame = None if catch_index is None else frame_start + catch_index
 
     for pb in armature.pose.bones:                     # unkeyed channels back to rest
         if pb.name in channels:

@@ -32,6 +32,7 @@ TARGET_NAME = "Catch Target"
 # shoulder at chest height in the frontal plane (Y = 0), well within arm's reach.
 THROWER_OFFSET = (0.0, -6.0, 1.6)
 TARGET_OFFSET = (-0.35, 0.0, 1.25)
+MAX_HAND_FORCE = 1000.0   # N: larger "max hand force" values are refused as absurd
 
 # MuJoCo geom type codes (mjtGeom) used by the mannequin.
 _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 2, 3, 4, 5, 6
@@ -124,8 +125,10 @@ def request_from_settings(context, armature) -> CatchRequest:
                                flight_time=settings.flight_time, ball_mass=settings.ball_mass,
                                ball_radius=settings.ball_radius)
     try:
-        config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(),
-                             f_max=_finite("Max hand force", settings.f_max))
+        f_max = _finite("Max hand force", settings.f_max)
+        if f_max > MAX_HAND_FORCE:
+            raise CatchInputError(f"Max hand force {f_max:.3g} N is absurd; use at most {MAX_HAND_FORCE:.0f} N")
+        config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max)
     except ValueError as e:
         raise CatchInputError(f"{str(e)[0].upper()}{str(e)[1:]}") from e
     return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
