@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ball-radius", type=float, default=0.12, help="m of the reproduced ball (basketball 0.12)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--save-take", help="write the reproduced take (.npz) here")
+    p.add_argument("--csv", help="write the per-frame metrics (one row per take frame) to this CSV file")
     p.add_argument("--json", action="store_true", help="print the JSON object (always printed as the last line)")
     return p
 
@@ -127,7 +128,8 @@ def reproduce_throw(fit: mocap_fit.ThrowFit, pos: np.ndarray, times: np.ndarray,
 
 
 def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
-                scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None) -> dict:
+                scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None,
+                csv=None) -> dict:
     """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
     that says what is wrong (bad files, --reproduce without --ball, ...)."""
     if reproduce and not ball:
@@ -195,6 +197,9 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
                           scale_by_height=scale_by_height, take_time_offset=offset)
     out.update(cmp.summary())
     out["sim_catch_time"] = round(tevent.time, 4)
+    if csv:
+        metrics.write_csv(csv, metrics.per_frame_columns(cmp))
+        out["csv"] = str(csv)
     return out
 
 
@@ -206,7 +211,7 @@ def compare_main(argv=None) -> int:
         out = run_compare(mocap=args.mocap, ball=args.ball, take=args.take, reproduce=args.reproduce,
                           units=args.units, map_spec=args.map, scale_by_height=args.scale_by_height,
                           ball_mass=args.ball_mass, ball_radius=args.ball_radius, seed=args.seed,
-                          save_take=args.save_take)
+                          save_take=args.save_take, csv=args.csv)
     except ValueError as e:
         log(f"compare: {e}")
         print(json.dumps({"error": str(e)}))

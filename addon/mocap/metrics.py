@@ -228,7 +228,11 @@ def joint_errors_cm(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def mpjpe_cm(errors_cm: np.ndarray) -> np.ndarray:
     """Mean per-joint position error (F,) cm from per-joint errors (F, J) cm."""
-    return np.nanmean(errors_cm, axis=1) if np.isfinite(errors_cm).any() else np.full(len(errors_cm), np.nan)
+    errors_cm = np.asarray(errors_cm, dtype=float)
+    ok = np.isfinite(errors_cm)
+    n = ok.sum(axis=1)
+    total = np.where(ok, errors_cm, 0.0).sum(axis=1)
+    return np.divide(total, n, out=np.full(len(errors_cm), np.nan), where=n > 0)
 
 
 @dataclass
@@ -252,6 +256,7 @@ class Comparison:
     alignment: Alignment
     catch_time_diff: float
     extra: dict = field(default_factory=dict)
+    extra_columns: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         r = lambda v: None if v is None or not np.isfinite(v) else round(float(v), 4)  # noqa: E731
@@ -299,5 +304,44 @@ def compare(take_pos, take_times, take_event: CatchEvent, mocap_pos, mocap_times
     take_speed = speeds(take_pos[:, list(take_event.hands)], take_times).mean(axis=1)
     mocap_speed = resample(speeds(mocap_pos[:, list(mocap_event.hands)], mocap_times).mean(axis=1)[:, None, None],
                            mocap_times, take_times + al.time_shift)[:, 0, 0]
+    heights = {"hand_height_sim": take_pos[:, list(take_event.hands), 2].mean(axis=1),
+               "hand_height_mocap": moved[:, list(mocap_event.hands), 2].mean(axis=1)}
     return Comparison(take_times, moved, errors, mpjpe_cm(errors), take_speed, mocap_speed, take_fig, mocap_fig,
-                      al, float(take_event.time + take_time_offset - mocap_event.time))
+                      al, float(take_event.time + take_time_offset - mocap_event.time), extra_columns=heights)
+
+
+# ---- per-frame table ---------------------------------------------------------------------------------
+
+def per_frame_columns(cmp: Comparison) -> dict:
+    """Per-frame metrics of a comparison as named (F,) columns (NaN where the clip has no frame):
+    frame (take frame index), time_s, mpjpe_cm, err_<bone>_cm for each bone, hand_speed_sim,
+    hand_speed_mocap (m/s), hand_height_sim, hand_height_mocap (m; the catching hands' mean Z)."""
+    cols = {"frame": np.arange(len(cmp.times), dtype=float), "time_s": cmp.times, "mpjpe_cm": cmp.mpjpe_cm}
+    for j, name in enumerate(BODY_NAMES):
+        cols[f"err_{name}_cm"] = cmp.errors_cm[:, j]
+    cols["hand_speed_sim"] = cmp.take_hand_speed
+    cols["hand_speed_mocap"] = cmp.mocap_hand_speed
+    cols["hand_height_sim"] = cmp.extra_columns["hand_height_sim"]
+    cols["hand_height_mocap"] = cmp.extra_columns["hand_height_mocap"]
+    return cols
+
+
+def write_csv(path, columns: dict, *, frame_offset: int = 0) -> None:
+    """Write ``columns`` (name -> (F,)) as CSV with a header; ``frame`` is shifted by frame_offset (the
+    scene frame of the take's first frame); NaN is written as an empty cell."""
+    import csv
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=float) for n in names])
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for row in data:
+            out = []
+            for n, v in zip(names, row):
+                if not np.isfinite(v):
+                    out.append("")
+                elif n == "frame":
+                    out.append(str(int(v) + frame_offset))
+                else:
+                    out.append(f"{v:.5g}")
+            w.writerow(out)
