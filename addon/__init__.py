@@ -9,13 +9,14 @@ Modules:
 - ``preview``: viewport objects showing the predicted ball path and the planned interception.
 - ``operators`` / ``panel``: thin UI layers over the plain functions above (the command-line entry reuses
   those functions directly).
+- ``mocap``: reference mocap import and comparison; its own register() adds a sub-panel under "Catch".
 """
 
 from __future__ import annotations
 
 import bpy
 
-from . import operators, panel, properties
+from . import mocap, operators, panel, properties
 
 _CLASSES = (
     properties.CatchSettings,
@@ -30,9 +31,11 @@ def register():
     for cls in _CLASSES:
         bpy.utils.register_class(cls)
     bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
+    mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
 
 
 def unregister():
+    mocap.unregister()
     if hasattr(bpy.types.Scene, "catch_motion"):
         del bpy.types.Scene.catch_motion
     for cls in reversed(_CLASSES):

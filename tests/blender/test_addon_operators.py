@@ -86,16 +86,19 @@ def state(bpy):
         "scene_prop": hasattr(bpy.types.Scene, "catch_motion"),
         "operators": sorted(dir(bpy.ops.catch_motion)),
         "panel": hasattr(bpy.types, "CATCH_MOTION_PT_catch"),
+        "classes": sorted(n for n in dir(bpy.types) if n.startswith(("CATCH_MOTION", "CatchMotion", "CatchSettings"))),
     }
 
 
 def test_register_unregister_twice(bpy_session, catch_addon):
     bpy = bpy_session
     on = state(bpy)
-    assert on == {"enabled": True, "scene_prop": True, "operators": OPERATORS, "panel": True}
+    assert on["enabled"] and on["scene_prop"] and on["panel"]
+    assert set(OPERATORS) <= set(on["operators"])
     for _ in range(2):
         disable_addon(bpy)
-        assert state(bpy) == {"enabled": False, "scene_prop": False, "operators": [], "panel": False}
+        assert state(bpy) == {"enabled": False, "scene_prop": False, "operators": [], "panel": False,
+                              "classes": []}
         enable_addon(bpy)
         assert state(bpy) == on
 
@@ -129,7 +132,7 @@ def test_panel_draws_existing_settings(context, catcher):
     CATCH_MOTION_PT_catch.draw(Panel(), context)
     assert {"thrower", "target", "flight_time", "ball_mass", "ball_radius", "strategy", "f_max",
             "seed"} <= set(seen["props"])
-    assert sorted(op.split(".")[1] for op in seen["ops"]) == OPERATORS
+    assert set(OPERATORS) <= {op.split(".")[1] for op in seen["ops"]}
     assert CATCH_MOTION_PT_catch.bl_category == "Catch" and CATCH_MOTION_PT_catch.bl_space_type == 'VIEW_3D'
 
 
@@ -243,6 +246,40 @@ def test_armature_lacking_bones(context, catcher):
     _expect_error(bpy, r"lacks the bones hand\.L, foot\.R")
 
 
+# ---- the throw in the catcher frame ---------------------------------------------------------------
+
+def test_throw_is_read_in_the_catcher_frame(context, catcher):
+    """Moving and turning the whole setup (armature, thrower, target) leaves the simulated throw as is."""
+    from mathutils import Matrix
+    from bl_ext.dev.catch_motion.addon import scene_setup
+
+    before = scene_setup.request_from_settings(context, catcher).throw
+    s = context.scene.catch_motion
+    move = Matrix.Translation((3.0, 1.0, 0.2)) @ Matrix.Rotation(math.radians(90.0), 4, 'Z')
+    for obj in (catcher, s.thrower, s.target):
+        obj.matrix_world = move @ obj.matrix_world
+    after = scene_setup.request_from_settings(context, catcher).throw
+    assert np.allclose(after.release, before.release, atol=1e-5)
+    assert np.allclose(after.velocity, before.velocity, atol=1e-5)
+    # Turning only the catcher changes the throw it sees: the thrower is no longer in front.
+    catcher.rotation_euler.z += math.radians(90.0)
+    turned = scene_setup.request_from_settings(context, catcher).throw
+    assert abs(turned.release[1]) < 1.0 and abs(turned.release[0]) > 5.0
+
+
+def test_settings_reach_the_request(context, catcher):
+    from bl_ext.dev.catch_motion.addon import scene_setup
+
+    s = context.scene.catch_motion
+    s.strategy, s.f_max, s.seed, s.ball_mass, s.ball_radius, s.flight_time = 'LEFT', 12.0, 5, 0.2, 0.05, 1.2
+    context.scene.render.fps, context.scene.render.fps_base = 60, 1.0
+    req = scene_setup.request_from_settings(context, catcher)
+    assert (req.config.strategy, req.config.f_max, req.config.fps, req.seed) == ("left", 12.0, 60.0, 5)
+    assert (req.throw.ball.mass, req.throw.ball.radius) == pytest.approx((0.2, 0.05))
+    target = np.array(s.target.location)
+    assert np.allclose(req.throw.position(1.2), target, atol=1e-4)
+
+
 # ---- preview --------------------------------------------------------------------------------------
 
 def test_preview_draws_path_and_interception(context, catcher):
@@ -263,6 +300,9 @@ def test_preview_draws_path_and_interception(context, catcher):
     assert bpy.ops.catch_motion.preview_throw() == {'FINISHED'}          # replaces, not adds
     assert len(bpy.data.objects) == before
     assert not any(n.endswith(".001") for n in bpy.data.objects.keys())
+    s.strategy = 'LEFT'
+    assert bpy.ops.catch_motion.preview_throw() == {'FINISHED'}
+    assert s.plan_strategy == "left"
 
 
 # ---- generate -------------------------------------------------------------------------------------
