@@ -263,6 +263,7 @@ def write_metric_keys(obj, frames, columns: dict, group: str = "Mocap metrics") 
         fc.keyframe_points.foreach_set("co", co.ravel())
         fc.keyframe_points.foreach_set("interpolation", [linear] * len(co))
         fc.update()
+    obj.update_tag()   # new ID properties reach the evaluated copy only after a tag; then animation drives them
     return list(columns)
 
 
