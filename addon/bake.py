@@ -191,8 +191,10 @@ def _bone_curves(channels) -> list:
 # ---- the take -------------------------------------------------------------------------------------
 
 def next_take_name() -> str:
-    """``Catch.NNN`` one above the highest take number among the file's actions."""
-    numbers = [int(m.group(1)) for a in bpy.data.actions if (m := re.fullmatch(rf"{TAKE_PREFIX}\.(\d+)", a.name))]
+    """``Catch.NNN`` one above the highest take number among the file's actions and ball objects."""
+    pattern = re.compile(rf"(?:Ball\.)?{TAKE_PREFIX}\.(\d+)")
+    names = [a.name for a in bpy.data.actions] + [o.name for o in bpy.data.objects]
+    numbers = [int(m.group(1)) for n in names if (m := pattern.fullmatch(n))]
     return f"{TAKE_PREFIX}.{max(numbers, default=0) + 1:03d}"
 
 

@@ -87,7 +87,7 @@ def scene_fps(scene) -> float:
 def to_catcher_frame(armature, point) -> np.ndarray:
     """World ``point`` (3,) -> (3,) in the armature's local space (the catcher frame)."""
     local = armature.matrix_world.inverted_safe() @ Vector(point)
-    return np.array(local[:], dtype=float)
+    return np.round(np.array(local[:], dtype=float), 6)   # Blender stores float32: keep the JSON tidy
 
 
 def _finite(name: str, value: float) -> float:

@@ -201,3 +201,13 @@ def test_bad_result_creates_nothing(context, core, rig):
     with pytest.raises(ValueError, match="non-finite"):
         bake.bake_take(rig.armature, result, scene=context.scene)
     assert before == (set(context.blend_data.actions.keys()), set(context.blend_data.objects.keys()))
+
+
+def test_take_names_skip_leftovers(context, core, rig):
+    """A ball left from a deleted take keeps its number: the next take does not collide with it."""
+    from bl_ext.dev.catch_motion.addon import bake
+
+    leftover = context.blend_data.objects.new("Ball.Catch.003", None)
+    context.scene.collection.objects.link(leftover)
+    take = bake.bake_take(rig.armature, synthetic_result(core), scene=context.scene)
+    assert (take.name, take.ball.name, take.action.name) == ("Catch.004", "Ball.Catch.004", "Catch.004")
