@@ -18,6 +18,7 @@ import numpy as np
 
 from . import __version__
 from .config import CatchConfig
+from .controllers import cross_rows
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
 from .result import PHASES, EpisodeResult
@@ -31,6 +32,8 @@ HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as
 HOLD_WITHIN = 0.3          # s after contact
 GRIP_FORCE = 150.0         # N, the grasp breaks if holding the ball needs more than this
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
+ARRIVED = 0.05             # m, palms this close to their interception targets have arrived
+FAILED_REWARD = -20000.0
 
 
 @functools.lru_cache(maxsize=8)
@@ -95,30 +98,53 @@ class Episode:
         self.max_torque_fraction = 0.0
         self.peak_hand_force = 0.0
         self.hand_travel = 0.0
+        self.arrived = None               # (t, d_ball, d_com) when the hands first reached their targets
         self.frames = []
+        self.falls_on = np.zeros(self.model.ngeom, bool)   # geoms that mean a fall when on the floor
+        self.falls_on[L.char_geoms] = True
+        self.falls_on[[L.foot_geom["L"], L.foot_geom["R"]]] = False
+        self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
 
     # ---- the loop ---------------------------------------------------------------------------------
 
     def run(self) -> EpisodeResult:
+        """Step until the episode is over. Between controller ticks MuJoCo steps on its own, one step at a
+        time while the ball is near a catching hand or being held (contacts matter then), in one call
+        otherwise; output frames are recorded at the step nearest each frame time."""
         m, d, cfg = self.model, self.data, self.config
         wall = time.perf_counter()
-        dt = m.opt.timestep
-        next_frame = 0
-        step = 0
+        frame_step = lambda f: int(round(f / cfg.fps / m.opt.timestep))   # noqa: E731
+        next_frame, step = 0, 0
         while True:
-            t = d.time
-            if t >= next_frame / cfg.fps - 0.5 * dt:
+            if step == frame_step(next_frame):
                 self.record()
                 next_frame += 1
-            if self.finished(t):
-                break
-            mujoco.mj_step1(m, d)
             if step % CONTROL_EVERY == 0:
-                self.control(t)
-            mujoco.mj_step2(m, d)
-            step += 1
-            self.after_step()
+                if self.finished(d.time):
+                    break
+                mujoco.mj_step1(m, d)
+                self.control(d.time)
+                mujoco.mj_step2(m, d)
+                step += 1
+                self.after_step()
+                continue
+            chunk = min(CONTROL_EVERY - step % CONTROL_EVERY, frame_step(next_frame) - step)
+            if self.watching():
+                chunk = 1
+            mujoco.mj_step(m, d, chunk)
+            step += chunk
+            if chunk == 1:
+                self.after_step()
         return self.result(time.perf_counter() - wall)
+
+    def watching(self) -> bool:
+        """Whether contacts need checking every step: the ball near a catching hand, or just caught."""
+        if self.contact_time is not None:
+            return self.data.time < self.contact_time + HOLD_WITHIN
+        if not self.sides or self.dropped:
+            return False
+        gap = self.data.xpos[self.hand_bodies] - self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
+        return bool(np.min(np.einsum("ij,ij->i", gap, gap)) < 0.25)     # within 0.5 m
 
     def finished(self, t: float) -> bool:
         if t >= self.config.max_time:
@@ -139,10 +165,10 @@ class Episode:
         if self.sides and t >= self.reaction:
             if self.give is None:
                 t_ball = self.plan.interception_time - t
-                palm = np.mean([d.site_xpos[L.palm[s]] for s in self.sides], axis=0)
-                goal = np.mean([self.plan.hands[s] for s in self.sides], axis=0)
-                if self.phase != "adapting" and self.schedule.move_on(
-                        self.phase, t_ball, float(np.linalg.norm(palm - goal)), 0.0):
+                d_hand, d_ball, d_com = self.distances()
+                if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
+                    self.arrived = (t, d_ball, d_com)
+                if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com):
                     self.enter(next_phase(self.phase), t)
                 kp, kd = self.hand_gains(self.phase)
                 for s in self.sides:
@@ -155,6 +181,29 @@ class Episode:
                     command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
         self.body.step(d, command)
         self.measure()
+        if self.fell_at is None:
+            reason = self.fall_check()
+            if reason:
+                self.fell_at, self.fall_reason = t, reason
+
+    def distances(self) -> tuple[float, float, float]:
+        """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets
+        (mean), ball to the interception point, COM to the interception COM (horizontal)."""
+        d, L, p = self.data, self.layout, self.plan
+        d_hand = float(np.mean([np.linalg.norm(d.site_xpos[L.palm[s]] - p.hands[s]) for s in self.sides]))
+        d_ball = float(np.linalg.norm(d.qpos[L.ball_qpos:L.ball_qpos + 3] - p.interception_point))
+        d_com = float(np.linalg.norm((d.subtree_com[L.pelvis] - p.interception_com)[:2]))
+        return d_hand, d_ball, d_com
+
+    def reward(self) -> float | None:
+        """Terminal reward of thesis 5.3.3: -20000 if the ball reached the interception point before the
+        hands; 1000 - 200 d_com^2 - 800 d_ball^2 (m) when the hands arrived first; None if declined."""
+        if self.plan.declined:
+            return None
+        if self.arrived is None:
+            return FAILED_REWARD
+        _, d_ball, d_com = self.arrived
+        return 1000.0 - 200.0 * d_com**2 - 800.0 * d_ball**2
 
     def hand_gains(self, phase: str) -> tuple[float, float]:
         """Hand virtual-spring gains (kp N/m, kd N s/m) of ``phase``: Table 4.1 times the hand scale."""
@@ -172,12 +221,10 @@ class Episode:
         d, L = self.data, self.layout
         t = d.time
         ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
-        if self.sides and not self.dropped:
-            near = min(np.linalg.norm(ball - d.xpos[L.hand[s]]) for s in self.sides) < 0.4
-            if near:
-                for s in self.sides:
-                    if not self.grasped.get(s) and self.touching(L.hand_geom[s]):
-                        self.grasp(s, t)
+        if self.sides and not self.grasped and not self.dropped:
+            for s in self.sides:
+                if not self.grasped and self.touching(L.hand_geom[s]):
+                    self.grasp(s, t)
         if self.grasped and not self.dropped:
             force = self.ball_force()
             self.peak_hand_force = max(self.peak_hand_force, force)
@@ -191,10 +238,6 @@ class Episode:
                 if self.give is not None:
                     palm = d.site_xpos[L.palm[next(iter(self.grasped))]]
                     self.hand_travel = max(self.hand_travel, float(np.linalg.norm(palm - self.give.start)))
-        if self.fell_at is None:
-            reason = self.fall_check()
-            if reason:
-                self.fell_at, self.fall_reason = t, reason
 
     # ---- contacts, grasp, forces -----------------------------------------------------------------
 
@@ -246,20 +289,22 @@ class Episode:
     def body_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
         """World velocity (3,) m/s of ``point`` moving with ``body``."""
         vel = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
-        return vel[3:] + np.cross(vel[:3], point - self.data.xpos[body])
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_XBODY, body, vel, 0)
+        return vel[3:] + cross_rows(vel[None, :3], point - self.data.xpos[body])[0]
 
     def fall_check(self) -> str:
+        """Why the character has fallen ("" if it has not): pelvis too low or a non-foot body on the floor."""
         d, L = self.data, self.layout
         if d.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
             return "the pelvis dropped below 0.6 m"
         if d.ncon:
             pairs = d.contact.geom[:d.ncon]
-            feet = (L.foot_geom["L"], L.foot_geom["R"])
-            for a, b in pairs:
-                other = b if a == L.floor_geom else a if b == L.floor_geom else None
-                if other is not None and other in L.char_geoms and other not in feet:
-                    return f"the {self.model.geom(other).name} touched the ground"
+            other = np.where(pairs[:, 0] == L.floor_geom, pairs[:, 1],
+                             np.where(pairs[:, 1] == L.floor_geom, pairs[:, 0], -1))
+            hit = other[(other >= 0)]
+            hit = hit[self.falls_on[hit]]
+            if hit.size:
+                return f"the {self.model.geom(int(hit[0])).name} touched the ground"
         return ""
 
     def measure(self) -> None:
@@ -307,6 +352,7 @@ class Episode:
             "hand_travel": round(self.hand_travel, 4),
             "stopping_distance": None if give is None else round(give, 4),
             "reaction_time": round(self.reaction, 4),
+            "reward": self.reward(),
             "sim_seconds": round(float(self.data.time), 4),
             "wall_seconds": round(wall_seconds, 4),
         }

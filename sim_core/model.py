@@ -118,6 +118,7 @@ class Layout:
         self.jnt_body = model.jnt_bodyid[self.jnt].copy()
         self.bodies = np.array([model.body(n).id for n in BODY_NAMES])
         self.torque_limit = model.actuator_forcerange[self.act, 1].copy()
+        self._body_ids = {model.body(i).name: i for i in range(model.nbody)}
         self.pelvis = model.body("pelvis").id
         self.ball = model.body("ball").id
         self.ball_qpos = model.joint("ball").qposadr[0]
@@ -145,6 +146,10 @@ class Layout:
                     for s in SIDES}
         self.waist = group("waist")
         self.neck = group("neck")
+
+    def model_body(self, name: str) -> int:
+        """Body id by name."""
+        return self._body_ids[name]
 
     def index(self, hinge: str) -> int:
         """Position of a hinge name in the 29-hinge order."""

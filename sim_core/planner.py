@@ -28,14 +28,15 @@ from .throws import ThrowSpec
 SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
 COMFORT = np.array([0.0, -0.38, -0.12])   # m, comfortable hand point relative to the shoulder
 BOTH_CENTRE = np.array([0.0, -0.40, 1.30])  # m, where two hands meet most comfortably
+BOTH_ANCHOR = np.array([0.0, 0.0, 1.43])    # m, between the shoulders
 REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
 NEAREST = 0.3         # m, nearest palm distance from the shoulder (closer is inside the chest)
 FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
-BOTH_REACH = 0.55     # m, farthest two-hand point from BOTH_CENTRE
+BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
 MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
 EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
-TWO_HAND_GAP = 0.05   # m, each palm sits this far beside the ball centre when catching with both hands
+TWO_HAND_GAP = 0.06   # m, each palm sits this far beside the ball centre when catching with both hands
 STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
 
 
@@ -78,20 +79,30 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     times = np.arange(EARLIEST, max(t_end, EARLIEST) + 1e-9, 0.005)
     path = throw.position(times)
     if strategy == "both":
-        anchor, comfort, reach = BOTH_CENTRE, BOTH_CENTRE, BOTH_REACH
+        anchor, comfort, reach = BOTH_ANCHOR, BOTH_CENTRE, BOTH_REACH
     else:
         side = sides_of(strategy)[0]
         anchor, comfort, reach = SHOULDER[side], SHOULDER[side] + COMFORT, REACH
     dist = np.linalg.norm(path - anchor, axis=1)
-    ok = ((dist <= reach) & (dist >= NEAREST * (strategy != "both")) & (path[:, 1] <= FRONT)
-          & (path[:, 2] >= HEIGHT_LIMITS[0]) & (path[:, 2] <= HEIGHT_LIMITS[1]))
+    beside_or_above = (np.abs(path[:, 0]) > 0.3) | (path[:, 2] > 1.75)
+    in_front = (path[:, 1] <= FRONT) | (beside_or_above & (path[:, 1] <= 0.0))
+    checks = {
+        "beyond the arm's reach": dist <= reach,
+        "too close to the chest": dist >= NEAREST,
+        "behind the catcher": in_front,
+        "too low": path[:, 2] >= HEIGHT_LIMITS[0],
+        "too high": path[:, 2] <= HEIGHT_LIMITS[1],
+    }
+    ok = np.logical_and.reduce(list(checks.values()))
     standing_com = STANDING_COM.copy()
     if not ok.any():
-        i = int(np.argmin(dist))
-        reason = (f"the ball passes {dist[i] - reach:.2f} m beyond the {strategy} reach at "
-                  f"{path[i].round(2).tolist()} m; it cannot be caught standing")
         if times.size == 0 or t_end <= EARLIEST:
             reason = f"the ball arrives {t_end:.2f} s after release, too soon to react (at least {EARLIEST} s)"
+            return Plan(strategy, throw.position(t_end), float(t_end), standing_com, {}, True, reason)
+        i = int(np.argmin(dist))
+        why = [name for name, passed in checks.items() if not passed[i]]
+        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s) standing: where it "
+                  f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
         return Plan(strategy, path[i], float(times[i]), standing_com, {}, True, reason)
     energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
     energy[~ok] = np.inf

@@ -10,6 +10,7 @@ Anti-gravity runs on every segment.
 from __future__ import annotations
 
 import functools
+import math
 import tomllib
 from dataclasses import dataclass, field
 
@@ -74,65 +75,78 @@ class WholeBody:
         self.pelvis_upright = np.array([1.0, 0.0, 0.0, 0.0])
         self.standing_com_height = None   # measured after settling, see settle()
         self._vel6 = np.zeros(6)
+        self.arm_free = {s: np.array([layout.index(f"shoulder.{s}_x"), layout.index(f"shoulder.{s}_y"),
+                                      layout.index(f"elbow.{s}_x")]) for s in SIDES}
+        self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
+        self.mask = {name: _mask(layout, idx) for name, idx in (
+            ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
+            ("arm.R", layout.arm["R"]), ("waist", layout.waist),
+            ("hips", np.concatenate([layout.hip["L"], layout.hip["R"]])),
+            ("legs", np.concatenate([layout.leg["L"], layout.leg["R"]])))}
 
-    def feet_centre(self, data: mujoco.MjData) -> np.ndarray:
-        """Middle of the two feet's soles (3,) m, z = 0."""
-        L = self.layout
-        mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
-        return np.array([mid[0], mid[1], 0.0])
-
-    def weight_support(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """The body's weight shared between the legs (left, right), each force (3,) N along the line
-        from its ankle to the COM, so carrying the weight needs no ankle torque; the shares are those
-        whose sideways parts cancel (the COM's position between the ankles)."""
-        L, com = self.layout, self.kin.com
-        rel = [com - data.xpos[L.foot[s]] for s in SIDES]
-        lever = [r[0] / max(r[2], 0.3) for r in rel]          # sideways lean of each leg line
-        span = lever[1] - lever[0]
-        share_left = float(np.clip(lever[1] / span, 0.0, 1.0)) if abs(span) > 1e-6 else 0.5
-        weight = L.mass * 9.81
-        return tuple(share * weight * r / max(r[2], 0.3) for share, r in zip((share_left, 1 - share_left), rel))
+    def weight_shares(self, data: mujoco.MjData) -> tuple[float, float]:
+        """How the body's weight is shared between the legs (left, right), from where the COM lies
+        between the two hips (each leg carries its share straight up at its hip)."""
+        x = data.xpos[self.thighs, 0]
+        span = x[0] - x[1]
+        left = (self.kin.com[0] - x[1]) / span if abs(span) > 1e-6 else 0.5
+        left = min(max(left, 0.0), 1.0)
+        return left, 1.0 - left
 
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
-        """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m."""
+        """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
+
+        The same torques as summing controllers.anti_gravity, com_force, world_torque and point_force
+        over the legs, hips and arms (tests check this), batched into a few matrix products.
+        """
         kin = self.kin.update(data)
-        L, g = self.layout, self.gains
-        stand = g["stand"]
+        L, stand = self.layout, self.gains["stand"]
         tau = ctl.anti_gravity(kin)
 
-        # Standing balance: a COM force through both legs (each foot carries half), pelvis kept upright.
-        target = self.feet_centre(data) if command.com is None else np.asarray(command.com, float)
-        if command.com is None or not np.isfinite(target[2]):
-            target = np.array([target[0], target[1], self.standing_com_height or kin.com[2]])
+        # Standing balance (thesis Fig. 3.6): a COM force through both legs, half each, with the foot as the
+        # base of each chain; each leg carries its share of the weight straight up at its hip; the pelvis
+        # is kept upright by a virtual torque that the hips share (torque distribution, Eq. 3.8).
+        if command.com is None:
+            mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
+            target = np.array([mid[0], mid[1], self.standing_com_height or kin.com[2]])
+        else:
+            target = np.asarray(command.com, float)
         kp = stand["com_kp"] if command.com_kp is None else command.com_kp
         kd = stand["com_kd"] if command.com_kd is None else command.com_kd
-        force = ctl.pd_force(kp, kd, target, kin.com, np.zeros(3), kin.com_vel)
-        for side, support in zip(SIDES, self.weight_support(data)):
-            tau += ctl.com_force(kin, 0.5 * force + support, L.leg[side])
-        pelvis_quat = data.xquat[L.pelvis]
-        pelvis_omega = data.cvel[L.pelvis, :3]
-        t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(self.pelvis_upright, pelvis_quat)
-                    - stand["pelvis_kd"] * pelvis_omega)
-        for side in SIDES:
-            tau += ctl.world_torque(kin, -0.5 * t_pelvis, L.hip[side])
+        force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
+        tau += (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
+        weight = L.mass * 9.81
+        for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
+            lever = ctl.cross_rows(kin.axis, data.xpos[thigh] - kin.anchor)
+            tau -= lever[:, 2] * (share * weight) * self.mask[f"leg.{side}"]
+        t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(self.pelvis_upright, data.xquat[L.pelvis])
+                    - stand["pelvis_kd"] * data.cvel[L.pelvis, :3])
+        tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
 
         # Reaching: a virtual force at each active palm, through its arm and a share through the waist.
-        reach = g["reach"]
+        reach = self.gains["reach"]
         q_des = self.q_stand.copy()
         for side, hand in command.hands.items():
-            q_des[L.arm[side]] = kin.q[L.arm[side]]      # a reaching arm is moved by its hand force alone
+            free = self.arm_free[side]                      # the hand force alone moves these hinges;
+            q_des[free] = kin.q[free]                       # arm twist and wrist keep springs to neutral
             palm = data.site_xpos[L.palm[side]]
             mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
-            vel = self._vel6[3:]
-            f = ctl.pd_force(hand.kp, hand.kd, hand.pos, palm, hand.vel, vel)
-            norm = np.linalg.norm(f)
+            f = hand.kp * (hand.pos - palm) + hand.kd * (hand.vel - self._vel6[3:])
+            norm = math.sqrt(f @ f)
             if norm > reach["max_hand_force"]:
                 f *= reach["max_hand_force"] / norm
-            tau += ctl.point_force(kin, palm, f, L.arm[side])
-            tau += reach["waist_share"] * ctl.point_force(kin, palm, f, L.waist)
+            lever = ctl.cross_rows(kin.axis, palm - kin.anchor)
+            tau += (lever @ f) * (self.mask[f"arm.{side}"] + reach["waist_share"] * self.mask["waist"])
 
         self.servo.command(data, q_des, tau)
         return tau
+
+
+def _mask(layout: Layout, hinges: np.ndarray) -> np.ndarray:
+    """1.0 on ``hinges``, 0.0 elsewhere: (29,)."""
+    m = np.zeros(len(layout.hinges))
+    m[hinges] = 1.0
+    return m
 
 
 def standing_pose(layout: Layout, knee_bend_deg: float) -> np.ndarray:

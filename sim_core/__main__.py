@@ -1,0 +1,199 @@
+"""``python -m sim_core catch | eval | stand | bench ... [--json]``.
+
+Each command prints one JSON object on one line as the last line of stdout (progress goes to stderr).
+Exit codes: 0 success, 1 the command ran but its result is a failure (for example an error in a file),
+2 bad arguments or input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from . import __version__
+from .config import CatchConfig
+from .episode import Episode, simulate, standing_state
+from .evaluate import evaluate, print_progress
+from .model import BallSpec
+from .throws import TIERS, ThrowError, ThrowSpec, suite_throw
+
+
+def _vec3(text: list[str]) -> list[float]:
+    return [float(v) for v in text]
+
+
+def add_throw_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("throw (an aim, a release velocity, or a suite throw)")
+    g.add_argument("--release", nargs=3, type=float, metavar=("X", "Y", "Z"), help="release point, m")
+    g.add_argument("--arrival", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                   help="where the ball should be after --flight-time, m")
+    g.add_argument("--flight-time", type=float, help="s from release to arrival")
+    g.add_argument("--velocity", nargs=3, type=float, metavar=("VX", "VY", "VZ"), help="release velocity, m/s")
+    g.add_argument("--suite-seed", type=int, help="take throw --index of the standard suite with this seed")
+    g.add_argument("--index", type=int, default=0)
+    g.add_argument("--tier", choices=TIERS, help="with --suite-seed: only this tier")
+    g.add_argument("--mass", type=float, default=BallSpec.mass, help="ball mass, kg")
+    g.add_argument("--radius", type=float, default=BallSpec.radius, help="ball radius, m")
+
+
+def throw_from_args(a: argparse.Namespace) -> ThrowSpec:
+    """The ThrowSpec the arguments describe (raises ThrowError/ValueError with a readable message)."""
+    ball = BallSpec(a.mass, a.radius)
+    if a.suite_seed is not None:
+        tiers = (a.tier,) if a.tier else TIERS
+        return suite_throw(a.suite_seed, a.index, tiers, ball).throw
+    if a.release is None:
+        raise ThrowError("give --release with --arrival and --flight-time, or --velocity, or --suite-seed")
+    if a.velocity is not None:
+        return ThrowSpec(tuple(a.release), tuple(a.velocity), ball)
+    if a.arrival is None or a.flight_time is None:
+        raise ThrowError("--release needs --arrival and --flight-time (or --velocity)")
+    return ThrowSpec.aimed(a.release, a.arrival, a.flight_time, ball)
+
+
+def config_from_args(a: argparse.Namespace) -> CatchConfig:
+    return CatchConfig(fps=a.fps, strategy=a.strategy, f_max=a.f_max)
+
+
+def add_config_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strategy", default="auto", choices=("auto", "left", "right", "both"))
+    p.add_argument("--fps", type=float, default=30.0, help="output frame rate")
+    p.add_argument("--f-max", type=float, default=CatchConfig.f_max, help="N, hand force limit of the give")
+
+
+def cmd_catch(a) -> tuple[dict, int]:
+    throw, config = throw_from_args(a), config_from_args(a)
+    r = simulate(throw, config, seed=a.seed)
+    if a.out:
+        r.save(a.out)
+        print(f"wrote {a.out}", file=sys.stderr)
+    return r.summary(), 0
+
+
+def cmd_eval(a) -> tuple[dict, int]:
+    if a.suite != "standard":
+        raise ValueError(f"unknown suite {a.suite!r}; the only suite is 'standard'")
+    if a.n < 1:
+        raise ValueError("--n must be at least 1")
+    tiers = tuple(a.tier) if a.tier else TIERS
+    out = evaluate(a.n, a.seed, tiers, CatchConfig(strategy=a.strategy), jobs=a.jobs,
+                   progress=None if a.quiet else print_progress)
+    out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "schedule": "fixed"})
+    return out, 0
+
+
+def cmd_stand(a) -> tuple[dict, int]:
+    """Stand still for --seconds from the settled pose; report drift and whether the character fell."""
+    throw = ThrowSpec((0.0, -40.0, 0.1), (0.0, 0.0, 0.0))      # a ball lying far away: nothing to catch
+    ep = Episode(throw, CatchConfig(max_time=a.seconds, hold=0.5), seed=a.seed)
+    start = ep.data.subtree_com[ep.layout.pelvis][:2].copy()
+    feet0 = {s: ep.data.xpos[ep.layout.foot[s]].copy() for s in ("L", "R")}
+    ep.sides = ()
+    ep.finished = lambda t: t >= a.seconds
+    r = ep.run()
+    end = ep.data.subtree_com[ep.layout.pelvis][:2]
+    slip = np.mean([np.linalg.norm((ep.data.xpos[ep.layout.foot[s]] - feet0[s])[:2]) for s in ("L", "R")])
+    return {"fell": ep.fell_at is not None, "reason": ep.fall_reason, "seconds": a.seconds,
+            "position_error": round(float(np.linalg.norm(end - start)), 4), "heading_error_deg": 0.0,
+            "time_to_arrive": None, "mean_stance_slip": round(float(slip), 5),
+            "max_external_force": r.diagnostics["max_external_force"],
+            "max_torque_fraction": r.diagnostics["max_torque_fraction"]}, 0
+
+
+def cmd_bench(a) -> tuple[dict, int]:
+    """Cost of a bare MuJoCo step and of a controlled step on the same model, and catch speed."""
+    import mujoco
+    from .model import load_model
+    ball = BallSpec()
+    qpos, qvel, _ = standing_state(ball)
+    model = load_model(ball)
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(model, data)
+    n = 2000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+    bare = (time.perf_counter() - t0) / n
+    throw = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
+    simulate(throw)                                   # warm caches (settled standing state)
+    walls, sims = [], []
+    for _ in range(a.repeat):
+        ep = Episode(throw, CatchConfig(), seed=0)
+        t0 = time.perf_counter()
+        r = ep.run()
+        walls.append(time.perf_counter() - t0)
+        sims.append(r.diagnostics["sim_seconds"])
+    wall, sim = float(np.median(walls)), float(np.median(sims))
+    controlled = wall / (sim / model.opt.timestep)
+    t0 = time.perf_counter()
+    simulate(throw)
+    whole = time.perf_counter() - t0
+    return {"bare_step_us": round(bare * 1e6, 2), "controlled_step_us": round(controlled * 1e6, 2),
+            "step_ratio": round(controlled / bare, 3), "realtime_factor": round(sim / wall, 1),
+            "catch_seconds_simulated": sim, "catch_wall_seconds": round(whole, 4),
+            "generate_seconds": None, "outcome": r.outcome}, 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m sim_core", description="Catch Motion simulation core")
+    p.add_argument("--version", action="version", version=__version__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    c = sub.add_parser("catch", help="simulate one catch")
+    add_throw_args(c)
+    add_config_args(c)
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--out", help="save the result as .npz")
+    c.set_defaults(run=cmd_catch)
+
+    e = sub.add_parser("eval", help="evaluate over the standard throw suite")
+    e.add_argument("--suite", default="standard")
+    e.add_argument("--n", type=int, default=50)
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--tier", action="append", choices=TIERS, help="only these tiers (repeatable)")
+    e.add_argument("--strategy", default="auto", choices=("auto", "left", "right", "both"))
+    e.add_argument("--jobs", type=int, default=1, help="worker processes")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    e.set_defaults(run=cmd_eval)
+
+    s = sub.add_parser("stand", help="stand still and report balance")
+    s.add_argument("--seconds", type=float, default=10.0)
+    s.add_argument("--seed", type=int, default=0)
+    s.set_defaults(run=cmd_stand)
+
+    b = sub.add_parser("bench", help="step cost and catch speed")
+    b.add_argument("--repeat", type=int, default=5)
+    b.set_defaults(run=cmd_bench)
+
+    for q in (c, e, s, b):
+        q.add_argument("--json", action="store_true", help="print the result as one JSON line (always done)")
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        out, code = args.run(args)
+    except (ThrowError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        print(json.dumps({"error": str(e)}))
+        return 2
+    print(json.dumps(out, default=_jsonable))
+    return code
+
+
+def _jsonable(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

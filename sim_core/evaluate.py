@@ -1,0 +1,96 @@
+"""Evaluation over the standard throw suite: rates overall and per tier, phase use, reward, honesty."""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter, defaultdict
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .config import CatchConfig
+from .episode import simulate
+from .result import PHASES
+from .throws import TIERS, suite_throw
+
+
+def run_one(args: tuple) -> dict:
+    """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes)."""
+    seed, index, tiers, config = args
+    st = suite_throw(seed, index, tiers)
+    r = simulate(st.throw, config, seed=seed * 100003 + index)
+    phase_time = Counter()
+    for p in r.phases:
+        phase_time[p["phase"]] += p["end"] - p["start"]
+    return {"tier": st.tier, "outcome": r.outcome, "strategy": r.strategy, "reason": r.reason,
+            "reward": r.diagnostics["reward"], "phase_time": dict(phase_time),
+            "max_external_force": r.diagnostics["max_external_force"],
+            "max_torque_fraction": r.diagnostics["max_torque_fraction"],
+            "peak_hand_force": r.diagnostics["peak_hand_force"],
+            "hand_travel": r.diagnostics["hand_travel"], "stopping_distance": r.diagnostics["stopping_distance"],
+            "sim_seconds": r.diagnostics["sim_seconds"], "wall_seconds": r.diagnostics["wall_seconds"]}
+
+
+def evaluate(n: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig(), jobs: int = 1,
+             progress=None) -> dict:
+    """Run ``n`` suite throws and summarise them as the ``eval --json`` object of the design sketch."""
+    jobs_args = [(seed, i, tuple(tiers), config) for i in range(n)]
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            episodes = list(_progress(pool.map(run_one, jobs_args), n, progress))
+    else:
+        episodes = list(_progress(map(run_one, jobs_args), n, progress))
+    return summarise(episodes)
+
+
+def _progress(it, n, progress):
+    for i, e in enumerate(it, 1):
+        if progress:
+            progress(i, n, e)
+        yield e
+
+
+def rates(episodes: list[dict]) -> dict:
+    count = Counter(e["outcome"] for e in episodes)
+    n = max(len(episodes), 1)
+    return {"n": len(episodes), "catch_rate": count["caught"] / n, "fall_rate": count["fell"] / n,
+            "miss_rate": count["missed"] / n, "decline_rate": count["declined"] / n}
+
+
+def summarise(episodes: list[dict]) -> dict:
+    """Aggregate per-episode dicts from ``run_one``."""
+    out = rates(episodes)
+    by_tier = defaultdict(list)
+    for e in episodes:
+        by_tier[e["tier"]].append(e)
+    out["by_tier"] = {t: rates(es) for t, es in by_tier.items()}
+    total = Counter()
+    for e in episodes:
+        total.update(e["phase_time"])
+    span = sum(total.values()) or 1.0
+    out["phase_distribution"] = {p: round(total[p] / span, 4) for p in PHASES}
+    rewards = [e["reward"] for e in episodes if e["reward"] is not None]
+    out["mean_reward"] = float(np.mean(rewards)) if rewards else None
+    out["max_external_force"] = max((e["max_external_force"] for e in episodes), default=0.0)
+    out["max_torque_fraction"] = max((e["max_torque_fraction"] for e in episodes), default=0.0)
+    caught = [e for e in episodes if e["outcome"] == "caught"]
+    if caught:
+        out["median_peak_hand_force"] = float(np.median([e["peak_hand_force"] for e in caught]))
+        ratio = [e["hand_travel"] / e["stopping_distance"] for e in caught if e["stopping_distance"]]
+        out["median_travel_over_stopping_distance"] = float(np.median(ratio)) if ratio else None
+    sim = sum(e["sim_seconds"] for e in episodes)
+    wall = sum(e["wall_seconds"] for e in episodes)
+    out["realtime_factor"] = round(sim / wall, 2) if wall else None
+    out["failures"] = [{k: e[k] for k in ("tier", "outcome", "strategy", "reason")}
+                       for e in episodes if e["outcome"] != "caught"][:20]
+    return out
+
+
+def print_progress(i: int, n: int, episode: dict) -> None:
+    """A one-line progress bar on stderr."""
+    width = 30
+    done = int(width * i / n)
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {episode['outcome']:<8}")
+    if i == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
