@@ -38,7 +38,7 @@ from mathutils import Matrix
 from ..sim_core.model import BODY_NAMES
 from ..sim_core.result import PHASES
 
-ROOT_BONE = BODY_NAMES[0]          # "pelvis": the only bone with location keys
+ROOT_BONE = BODY_NAMES[0]          # "pelvis": the bone with location keys
 TAKE_PREFIX = "Catch"
 RESULT_PROPERTY = "catch_motion_result"
 _MANIFEST = Path(__file__).resolve().parent.parent / "blender_manifest.toml"
@@ -104,7 +104,8 @@ def _to_np(m: Matrix) -> np.ndarray:
 def pose_channels(armature, result) -> dict[str, tuple[np.ndarray | None, np.ndarray]]:
     """Local pose of each simulated bone: name -> (location (F, 3) or None, rotation (F, 4) wxyz).
 
-    Location is given for the root bone only. Rotations are continuous over frames.
+    Location is given for the root bone (pelvis) and any simulated bone without a parent; the others
+    follow their parents. Rotations are continuous over frames.
     """
     bones = armature.data.bones
     rest = {b.name: _to_np(b.matrix_local) for b in bones}
@@ -138,7 +139,7 @@ def pose_channels(armature, result) -> dict[str, tuple[np.ndarray | None, np.nda
         else:
             parent = bone.parent
             local = np.linalg.inv(rest[name]) @ rest[parent.name] @ np.linalg.inv(pose_of(parent)) @ pose[name]
-        loc = local[:, :3, 3].copy() if name == ROOT_BONE else None
+        loc = local[:, :3, 3].copy() if name == ROOT_BONE or bone.parent is None else None
         channels[name] = (loc, continuous(matrix_to_quat(local[:, :3, :3])))
     return channels
 
@@ -146,7 +147,7 @@ def pose_channels(armature, result) -> dict[str, tuple[np.ndarray | None, np.nda
 # ---- writing keys ---------------------------------------------------------------------------------
 
 def _new_fcurves(action, obj):
-    """(fcurve collection, slot or None, new(data_path, index, group) -> FCurve) for ``obj`` in ``action``."""
+    """(slot or None, new(data_path, index, group) -> FCurve): where ``obj``'s curves go in ``action``."""
     if _SLOTTED:
         from bpy_extras.anim_utils import action_ensure_channelbag_for_slot
         slot = action.slots.new(id_type='OBJECT', name=obj.name)

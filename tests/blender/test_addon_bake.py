@@ -211,3 +211,33 @@ def test_take_names_skip_leftovers(context, core, rig):
     context.scene.collection.objects.link(leftover)
     take = bake.bake_take(rig.armature, synthetic_result(core), scene=context.scene)
     assert (take.name, take.ball.name, take.action.name) == ("Catch.004", "Ball.Catch.004", "Catch.004")
+
+
+def test_rig_with_extra_bones(context, core, rig):
+    """Bones the simulation does not drive (a root above the pelvis, a chest between torso and arm)
+    stay at rest and the driven bones still land on the bodies."""
+    import bpy
+    from bl_ext.dev.catch_motion.addon import bake
+
+    arm = rig.armature
+    context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    eb = arm.data.edit_bones
+    root = eb.new("root")
+    root.head, root.tail = (0.0, 0.0, 0.0), (0.0, 0.3, 0.0)
+    eb["pelvis"].parent = root
+    chest = eb.new("chest")
+    chest.head, chest.tail, chest.roll = eb["torso"].tail, eb["torso"].tail + eb["torso"].vector * 0.2, 0.7
+    chest.parent = eb["torso"]
+    eb["upper_arm.L"].parent = chest
+    bpy.ops.object.mode_set(mode='OBJECT')
+
+    result = synthetic_result(core, twist=True)
+    bake.bake_take(arm, result, scene=context.scene, frame_start=1)
+    world = np.array(arm.matrix_world)
+    for f in (4, len(result.times) - 1):
+        context.scene.frame_set(1 + f)
+        for i, name in enumerate(result.body_names):
+            head = (world @ np.array(arm.pose.bones[name].matrix))[:3, 3]
+            expected = world[:3, :3] @ result.body_pos[f, i] + world[:3, 3]
+            assert np.linalg.norm(head - expected) < 1e-3, (f, name)
