@@ -1,0 +1,188 @@
+"""The simulation core without Blender: balance, catching, honesty, determinism, files, bad input.
+
+Seeds used here are not the ones the controllers were tuned on (tools/tune_stand_reach.py uses 1000+).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim_core import controllers as ctl
+from sim_core.__main__ import main
+from sim_core.config import CatchConfig
+from sim_core.episode import Episode, simulate
+from sim_core.evaluate import evaluate
+from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
+from sim_core.planner import choose_strategy, plan
+from sim_core.result import EpisodeResult
+from sim_core.skills import Command, HandTarget, WholeBody
+from sim_core.throws import ThrowError, ThrowSpec, standard_suite
+
+DEFAULT = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
+
+
+def test_model_has_the_thesis_character():
+    model = load_model()
+    layout = Layout(model)
+    assert len(BODY_NAMES) == 15 and len(layout.bodies) == 15
+    joints_to_parents = {h.rsplit("_", 1)[0] for h in layout.hinges}
+    assert len(joints_to_parents) == 14
+    assert layout.mass == pytest.approx(70.0)
+    assert model.nu == len(layout.hinges)
+    # every actuator drives a hinge of the character; none touches the root's free joint
+    assert set(model.actuator_trnid[:, 0]) == set(layout.jnt)
+    assert model.jnt_type[model.actuator_trnid[:, 0]].tolist() == [mujoco.mjtJoint.mjJNT_HINGE] * model.nu
+    assert np.all(model.body_gravcomp == 0)
+
+
+def test_stands_ten_seconds_with_feet_planted(capsys):
+    assert main(["stand", "--seconds", "10", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["fell"] is False
+    assert out["max_external_force"] == 0.0
+    assert out["mean_stance_slip"] < 0.01
+    assert out["position_error"] < 0.02
+
+
+def test_fast_controller_tick_matches_reference_functions():
+    model = load_model()
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    body = WholeBody(model, layout)
+    body.standing_com_height = 0.99
+    data.qpos[layout.qpos] = body.q_stand + np.random.default_rng(3).normal(0, 0.05, len(layout.hinges))
+    data.qpos[2] = 0.92
+    mujoco.mj_forward(model, data)
+    hand = HandTarget(np.array([0.4, -0.4, 1.3]), kp=500.0, kd=20.0)
+    tau = body.step(data, Command(hands={"L": hand}))
+
+    kin = ctl.Kinematics(model, layout).update(data)
+    ref = ctl.anti_gravity(kin)
+    mid = 0.5 * (data.geom_xpos[layout.foot_geom["L"]] + data.geom_xpos[layout.foot_geom["R"]])
+    target = np.array([mid[0], mid[1], 0.99])
+    stand = body.gains["stand"]
+    force = stand["com_kp"] * (target - kin.com) - stand["com_kd"] * kin.com_vel
+    for side, share in zip("LR", body.weight_shares(data)):
+        ref += ctl.com_force(kin, 0.5 * force, layout.leg[side])
+        hip = data.xpos[layout.model_body(f"thigh.{side}")]
+        support = np.array([0.0, 0.0, share * layout.mass * 9.81])
+        ref -= ctl.point_force(kin, hip, support, layout.leg[side])
+    t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(np.array([1.0, 0, 0, 0]), data.xquat[layout.pelvis])
+                - stand["pelvis_kd"] * data.cvel[layout.pelvis, :3])
+    for side in "LR":
+        ref += ctl.world_torque(kin, -0.5 * t_pelvis, layout.hip[side])
+    palm = data.site_xpos[layout.palm["L"]]
+    vel = np.zeros(6)
+    mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, layout.palm["L"], vel, 0)
+    f = hand.kp * (hand.pos - palm) + hand.kd * (hand.vel - vel[3:])
+    cap = body.gains["reach"]["max_hand_force"]
+    f *= min(1.0, cap / np.linalg.norm(f))
+    ref += ctl.point_force(kin, palm, f, layout.arm["L"])
+    ref += body.gains["reach"]["waist_share"] * ctl.point_force(kin, palm, f, layout.waist)
+    np.testing.assert_allclose(tau, ref, atol=1e-9)
+
+
+def test_default_throw_is_caught_honestly():
+    r = simulate(DEFAULT, seed=0)
+    assert r.outcome == "caught", r.reason
+    assert r.diagnostics["max_external_force"] == 0.0
+    assert r.diagnostics["max_torque_fraction"] <= 1.0
+    assert [p["phase"] for p in r.phases] == ["ready", "reaching", "adapting", "catching"]
+    # the hand gives with the ball over the work-energy stopping distance (thesis Eq. 4.2)
+    assert r.diagnostics["hand_travel"] == pytest.approx(r.diagnostics["stopping_distance"], rel=0.3)
+    # at the catch frame the ball touches the catching hand
+    f = r.catch_frame + 1
+    hand = r.body_pos[f, BODY_NAMES.index("hand.L")]
+    assert np.linalg.norm(r.ball_pos[f] - hand) < 0.2
+
+
+def test_reach_tier_is_caught_on_fresh_seeds():
+    out = evaluate(20, seed=2026, tiers=("reach",))
+    assert out["catch_rate"] >= 0.9, out["failures"]
+    assert out["fall_rate"] == 0.0
+    assert out["max_external_force"] == 0.0
+    assert out["max_torque_fraction"] <= 1.0
+
+
+def test_same_throw_and_seed_give_identical_results():
+    a, b = simulate(DEFAULT, seed=5), simulate(DEFAULT, seed=5)
+    for name in EpisodeResult.ARRAYS:
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert a.summary() | {"wall_seconds": 0} == b.summary() | {"wall_seconds": 0}
+
+
+def test_result_saves_and_loads(tmp_path):
+    r = simulate(DEFAULT, seed=1)
+    path = r.save(tmp_path / "take.npz")
+    back = EpisodeResult.load(path)
+    assert back.outcome == r.outcome and back.body_names == r.body_names
+    assert np.array_equal(back.body_quat, r.body_quat)
+    (tmp_path / "bad.npz").write_bytes(b"not a take")
+    with pytest.raises(ValueError, match="bad.npz"):
+        EpisodeResult.load(tmp_path / "bad.npz")
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(release=[0, -6, 1.6], arrival=[0.3, 0, 1.3], flight_time=0.0), "flight time"),
+    (dict(release=[0, -6, 1.6], arrival=[0.3, 0, 1.3], flight_time=-1.0), "flight time"),
+    (dict(release=[0, -6, 1.6], arrival=[0.3, 0, 1.3], flight_time=math.nan), "flight time"),
+    (dict(release=[0, -6, math.nan], arrival=[0.3, 0, 1.3], flight_time=1.0), "finite"),
+    (dict(release=[0, -0.1, 1.2], arrival=[0.3, 0, 1.3], flight_time=1.0), "inside the catcher"),
+    (dict(release=[0, -6, 1.6], arrival=[0.3, 0, 1.3], flight_time=0.01), "speed"),
+    (dict(release=[0, -6, 1e6], arrival=[0.3, 0, 1.3], flight_time=1.0), "height"),
+])
+def test_bad_throws_are_refused_with_a_message(kwargs, message):
+    with pytest.raises(ThrowError, match=message):
+        ThrowSpec.aimed(**kwargs)
+
+
+def test_bad_ball_and_config_are_refused():
+    with pytest.raises(ValueError, match="mass"):
+        BallSpec(mass=-1.0)
+    with pytest.raises(ValueError, match="radius"):
+        BallSpec(radius=math.inf)
+    with pytest.raises(ValueError, match="fps"):
+        CatchConfig(fps=0)
+
+
+def test_cli_reports_bad_input_with_exit_2(capsys):
+    code = main(["catch", "--release", "0", "-6", "1.6", "--arrival", "0.3", "0", "1.3", "--flight-time", "0"])
+    assert code == 2
+    assert "flight time" in json.loads(capsys.readouterr().out.strip().splitlines()[-1])["error"]
+
+
+def test_catch_cli_prints_the_design_fields(capsys):
+    assert main(["catch", "--release", "0.5", "-6", "1.6", "--arrival", "0.3", "0", "1.3",
+                 "--flight-time", "1.0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    for key in ("outcome", "strategy", "catch_time", "interception_point", "interception_com", "phases",
+                "max_external_force", "max_torque_fraction", "sim_seconds", "wall_seconds"):
+        assert key in out
+
+
+def test_strategy_follows_the_ball():
+    right = ThrowSpec.aimed([0, -6, 1.6], [-0.4, 0, 1.3], 1.0)
+    left = ThrowSpec.aimed([0, -6, 1.6], [0.4, 0, 1.3], 1.0)
+    midline_high = ThrowSpec.aimed([0, -6, 1.6], [0.02, 0, 1.6], 1.0)
+    assert choose_strategy(right) == "right"
+    assert choose_strategy(left) == "left"
+    assert choose_strategy(midline_high) == "both"
+
+
+def test_unreachable_ball_is_declined_with_a_reason():
+    far = ThrowSpec.aimed([0, -6, 1.6], [3.0, 0, 1.3], 1.0)
+    p = plan(far, CatchConfig())
+    assert p.declined and "reach" in p.reason
+    r = simulate(far)
+    assert r.outcome == "declined" and r.reason == p.reason
+
+
+def test_suite_throws_depend_only_on_seed_and_index():
+    a = standard_suite(10, 4)
+    b = standard_suite(5, 4)
+    assert [t.throw for t in a[:5]] == [t.throw for t in b]
