@@ -5,7 +5,8 @@
 Prints one JSON object as the last line of stdout (progress goes to stderr): ``catch_time_diff`` (s),
 ``mpjpe_cm``, ``hand_speed_at_catch`` / ``give_m`` / ``give_s`` / ``hand_height_at_catch`` as
 {"sim", "mocap"}, per-joint mean errors, and with ``--reproduce`` the ``fit_residual_m`` of the fitted
-throw and the reproduced take's ``outcome``. Without a take (no ``--take``, no ``--reproduce``) only the
+throw and the reproduced take's ``outcome`` (without a ball track the throw is aimed at the hands'
+catch point and ``fit_residual_m`` is null). Without a take (no ``--take``, no ``--reproduce``) only the
 mocap figures are filled in ("sim" is null).
 
 ``compare_main(argv) -> int`` is the entry for the one command-line front end; ``run_compare(...) -> dict``
@@ -37,7 +38,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ball", help="ball-track CSV of the same clip (frame,t_s,ball_x_yup,ball_y_yup,ball_z_yup,contact)")
     p.add_argument("--take", help="a simulated take saved as EpisodeResult .npz")
     p.add_argument("--reproduce", action="store_true",
-                   help="fit the throw from --ball, simulate a catch of it and compare that take")
+                   help="simulate a catch of the clip's throw (fitted from --ball; without a ball track, "
+                        "a throw aimed at the detected catch point) and compare that take")
+    p.add_argument("--flight-time", type=float, default=1.0,
+                   help="s, flight of the aimed throw when --reproduce has no --ball")
+    p.add_argument("--aim", choices=("catch", "start"), default="catch",
+                   help="aimed throw: the catch point relative to the person at the catch (posture only) "
+                        "or at the release (the catcher must also cover the ground)")
     p.add_argument("--units", choices=sorted(bvh.UNIT_PRESETS) + ["AUTO"], default="AUTO",
                    help="BVH units: CMU (x0.056444), METRES, ...; AUTO picks CMU for CMU joint names")
     p.add_argument("--map", default="auto", help="bone map: cmu, smpl, mixamo, a JSON file, or auto")
@@ -127,13 +134,43 @@ def reproduce_throw(fit: mocap_fit.ThrowFit, pos: np.ndarray, times: np.ndarray,
     return ThrowSpec(tuple(release), tuple(velocity), BallSpec(mass=mass, radius=radius))
 
 
+def rig_height() -> float:
+    """The bundled rig's standing-height proxy (m, metrics.body_height of its rest pose)."""
+    from ...sim_core.model import load_model, rest_frames
+    return metrics.body_height(rest_frames(load_model())[0])
+
+
+def aimed_throw(pos: np.ndarray, times: np.ndarray, event: metrics.CatchEvent, *, flight_time: float,
+                distance: float = 5.0, height: float = 1.6, relative_to: str = "catch", scale: float = 1.0,
+                mass: float, radius: float):
+    """A throw for a clip without a ball track: from ``distance`` m straight in front at ``height`` m to
+    where the hands caught (the catch point at ``event``), arriving after ``flight_time`` s.
+
+    relative_to "catch": the catch point relative to the person's pelvis and facing at the catch (the
+    catch posture, without any steps or lunge that led there); "start": relative to where they stood at
+    the release (flight_time before the catch), so the simulated catcher has to cover the same ground.
+    scale: the catch point is scaled by this (the rig's height over the person's, for --scale-by-height).
+    Returns (ThrowSpec, release clip time s)."""
+    if relative_to not in ("catch", "start"):
+        raise ValueError(f"relative_to {relative_to!r} must be 'catch' or 'start'")
+    from ...sim_core.model import BallSpec
+    from ...sim_core.throws import ThrowSpec
+    t_release = event.time - flight_time
+    if t_release < times[0]:
+        raise ValueError(f"flight time {flight_time:.2f} s is longer than the clip before the catch "
+                         f"({event.time - times[0]:.2f} s); use a shorter --flight-time")
+    k0 = int(np.argmin(np.abs(times - t_release)))
+    origin, rot = catcher_frame(pos, k0 if relative_to == "start" else event.frame, event.frame)
+    arrival = scale * (rot @ (pos[event.frame, list(event.hands)].mean(axis=0) - origin))
+    throw = ThrowSpec.aimed((0.0, -distance, height), tuple(arrival), flight_time, BallSpec(mass=mass, radius=radius))
+    return throw, float(times[k0])
+
+
 def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
                 scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None,
-                csv=None) -> dict:
+                csv=None, flight_time=1.0, aim="catch") -> dict:
     """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
     that says what is wrong (bad files, --reproduce without --ball, ...)."""
-    if reproduce and not ball:
-        raise ValueError("--reproduce needs --ball FILE.csv: the throw is fitted from the ball track")
     if reproduce and take:
         raise ValueError("give either --take or --reproduce, not both")
     clip, bone_map, mpos, scale = load_mocap(mocap, units=units, map_spec=map_spec)
@@ -167,12 +204,20 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
             from ...sim_core.episode import simulate
         except ImportError as e:
             raise ValueError(f"--reproduce needs sim_core.episode.simulate, which this build lacks ({e})") from e
-        throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
+        if fit is not None:
+            throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
+            offset, out["throw_source"] = fit.fit.t0, "fitted to the ball track"
+        else:
+            scale_aim = rig_height() / metrics.body_height(mpos[0]) if scale_by_height else 1.0
+            throw, offset = aimed_throw(mpos, times, mevent, flight_time=flight_time, relative_to=aim,
+                                        scale=scale_aim, mass=ball_mass, radius=ball_radius)
+            out["throw_source"] = (f"aimed at the detected catch point relative to the person at the {aim}, "
+                                   f"flight {flight_time:g} s (no ball track)")
+            out["fit_residual_m"] = None
         out["throw"] = throw.to_dict()
-        log(f"compare: simulating the fitted throw (release {np.round(throw.release, 2)}, "
+        log(f"compare: simulating the throw (release {np.round(throw.release, 2)}, "
             f"velocity {np.round(throw.velocity, 2)} m/s)")
         result = simulate(throw, CatchConfig(), seed=seed)
-        offset = fit.fit.t0
         if save_take:
             result.save(save_take)
     if result is None:
@@ -187,6 +232,8 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
     out["outcome"] = result.outcome
     tpos = take_positions(result)
     try:
+        if result.catch_time is None and result.outcome != "caught":
+            raise metrics.CatchNotFound(f"the simulated catcher {result.outcome} the ball: {result.reason}")
         tevent = take_event(result, tpos)
     except metrics.CatchNotFound as e:
         out.update({"catch_time_diff": None, "mpjpe_cm": None, "note": f"the take has no catch to align: {e}",
@@ -211,7 +258,7 @@ def compare_main(argv=None) -> int:
         out = run_compare(mocap=args.mocap, ball=args.ball, take=args.take, reproduce=args.reproduce,
                           units=args.units, map_spec=args.map, scale_by_height=args.scale_by_height,
                           ball_mass=args.ball_mass, ball_radius=args.ball_radius, seed=args.seed,
-                          save_take=args.save_take, csv=args.csv)
+                          save_take=args.save_take, csv=args.csv, flight_time=args.flight_time, aim=args.aim)
     except ValueError as e:
         log(f"compare: {e}")
         print(json.dumps({"error": str(e)}))

@@ -171,9 +171,30 @@ def test_compare_cli_prints_one_json_line(mc, capsys):
     out = json.loads(lines[-1])
     assert {"catch_time_diff", "mpjpe_cm", "hand_speed_at_catch", "give_m"} <= set(out)
     assert abs(out["mocap_catch_time"] - 1.2) <= 0.1
-    assert mc.cli.compare_main(["--mocap", str(SKILL), "--reproduce", "--json"]) == 2
+    assert mc.cli.compare_main(["--mocap", str(SKILL), "--take", "x.npz", "--reproduce", "--json"]) == 2
     err = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert "--reproduce needs --ball" in err["error"]
+    assert "either --take or --reproduce" in err["error"]
+    assert mc.cli.compare_main(["--mocap", str(DATA / "nope.bvh"), "--json"]) == 2
+    err = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert "cannot read BVH" in err["error"]
+
+
+@pytest.mark.parametrize("aim", ["catch", "start"])
+def test_aimed_throw_arrives_at_the_cmu_catch_point(mc, aim):
+    """Without a ball track, --reproduce aims a throw at where the hands caught, in the catcher frame."""
+    clip, _, pos = load(mc, CMU)
+    ev = mc.metrics.detect_catch(pos, clip.times)
+    throw, t_release = mc.cli.aimed_throw(pos, clip.times, ev, flight_time=1.0, relative_to=aim, mass=0.3,
+                                          radius=0.09)
+    assert t_release == pytest.approx(ev.time - 1.0, abs=0.01)
+    k0 = ev.frame if aim == "catch" else int(round(t_release * clip.fps))
+    origin, rot = mc.cli.catcher_frame(pos, k0, ev.frame)
+    want = rot @ (pos[ev.frame, list(ev.hands)].mean(axis=0) - origin)
+    assert np.allclose(throw.position(1.0), want, atol=1e-6)
+    # in the catcher frame the person faces -Y at the catch
+    assert mc.metrics.heading((pos[ev.frame] - origin) @ rot.T) == pytest.approx(-np.pi / 2, abs=1e-6)
+    if aim == "start":   # the CMU subject lunges about 1 m towards the ball
+        assert 0.8 < np.hypot(*want[:2]) < 1.5
 
 
 def test_compare_with_a_saved_take(mc, tmp_path, bpy_session):
