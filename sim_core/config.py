@@ -15,7 +15,7 @@ class CatchConfig:
     fps: output frame rate of the result (frames/s), 1-240. strategy: "auto" lets the planner choose,
     or force "left", "right" or "both". schedule: "fixed" (documented thresholds) or "policy".
     policy: path of a policy .npz for schedule "policy" ("" = the bundled default).
-    f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), > 0.
+    f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), in (0, 1000].
     hold: s, how long the episode runs after the catch (at least 0.5 s, the design's caught rule).
     max_time: s, hard end of the episode.
     """
@@ -35,8 +35,8 @@ class CatchConfig:
             raise ValueError(f"strategy {self.strategy!r} must be one of {', '.join(STRATEGIES)}")
         if self.schedule not in ("fixed", "policy"):
             raise ValueError(f"schedule {self.schedule!r} must be 'fixed' or 'policy'")
-        if not (math.isfinite(self.f_max) and self.f_max > 0):
-            raise ValueError(f"f_max {self.f_max!r} N must be a positive number")
+        if not (math.isfinite(self.f_max) and 0 < self.f_max <= 1000):
+            raise ValueError(f"f_max {self.f_max!r} N must be above 0 and at most 1000 N")
         if not (math.isfinite(self.hold) and 0.5 <= self.hold <= 5.0):
             raise ValueError(f"hold {self.hold!r} s must be between 0.5 and 5")
         if not (math.isfinite(self.max_time) and 1.0 <= self.max_time <= 20.0):

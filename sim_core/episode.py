@@ -10,6 +10,7 @@ same result bit for bit.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import time
 
@@ -22,7 +23,7 @@ from .controllers import cross_rows
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
 from .result import PHASES, EpisodeResult
-from .skills import Command, HandTarget, WholeBody
+from .skills import Command, HandTarget, WholeBody, load_gains
 from .throws import ThrowSpec
 
 CONTROL_EVERY = 4          # physics steps per controller tick
@@ -36,13 +37,17 @@ ARRIVED = 0.05             # m, palms this close to their interception targets h
 FAILED_REWARD = -20000.0
 
 
-@functools.lru_cache(maxsize=8)
-def standing_state(ball: BallSpec) -> tuple[np.ndarray, np.ndarray, float]:
+def standing_state(ball: BallSpec, gains: dict | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """qpos, qvel and COM height of the catcher after settling in the standing pose (ball parked)."""
+    return _standing_state(ball, json.dumps(gains or load_gains(), sort_keys=True))
+
+
+@functools.lru_cache(maxsize=8)
+def _standing_state(ball: BallSpec, gains_json: str) -> tuple[np.ndarray, np.ndarray, float]:
     model = load_model(ball)
     data = mujoco.MjData(model)
     layout = Layout(model)
-    body = WholeBody(model, layout)
+    body = WholeBody(model, layout, json.loads(gains_json))
     data.qpos[layout.qpos] = body.q_stand
     bend = np.radians(body.gains["stand"]["knee_bend_deg"])
     data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
@@ -67,14 +72,15 @@ def park_ball(data: mujoco.MjData, layout: Layout) -> None:
 class Episode:
     """State of one running episode; ``run()`` returns its EpisodeResult. Use ``simulate()``."""
 
-    def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None):
+    def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None, gains=None):
         self.throw, self.config, self.seed = throw, config, int(seed)
-        self.schedule = schedule or FixedSchedule()
+        gains = gains or load_gains()
+        self.schedule = schedule or FixedSchedule(**gains["schedule"])
         self.model = load_model(throw.ball)
         self.data = mujoco.MjData(self.model)
         self.layout = L = Layout(self.model)
-        self.body = WholeBody(self.model, L)
-        qpos, qvel, com_height = standing_state(throw.ball)
+        self.body = WholeBody(self.model, L, gains)
+        qpos, qvel, com_height = standing_state(throw.ball, gains)
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         self.body.standing_com_height = com_height
         a, d = L.ball_qpos, L.ball_dof
@@ -368,6 +374,7 @@ class Episode:
 
 
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,
-             schedule=None) -> EpisodeResult:
-    """Simulate one catch of ``throw`` and return its result (see EpisodeResult)."""
-    return Episode(throw, config, seed, schedule).run()
+             schedule=None, gains: dict | None = None) -> EpisodeResult:
+    """Simulate one catch of ``throw`` and return its result (see EpisodeResult). ``schedule`` decides
+    phase changes (default: FixedSchedule from the gains file); ``gains`` replaces rigs/catcher/gains.toml."""
+    return Episode(throw, config, seed, schedule, gains).run()

@@ -16,9 +16,9 @@ from .throws import TIERS, suite_throw
 
 def run_one(args: tuple) -> dict:
     """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes)."""
-    seed, index, tiers, config = args
+    seed, index, tiers, config, gains = args
     st = suite_throw(seed, index, tiers)
-    r = simulate(st.throw, config, seed=seed * 100003 + index)
+    r = simulate(st.throw, config, seed=seed * 100003 + index, gains=gains)
     phase_time = Counter()
     for p in r.phases:
         phase_time[p["phase"]] += p["end"] - p["start"]
@@ -32,9 +32,10 @@ def run_one(args: tuple) -> dict:
 
 
 def evaluate(n: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig(), jobs: int = 1,
-             progress=None) -> dict:
-    """Run ``n`` suite throws and summarise them as the ``eval --json`` object of the design sketch."""
-    jobs_args = [(seed, i, tuple(tiers), config) for i in range(n)]
+             progress=None, gains: dict | None = None) -> dict:
+    """Run ``n`` suite throws and summarise them as the ``eval --json`` object of the design sketch.
+    ``gains`` replaces the gains file (for tuning)."""
+    jobs_args = [(seed, i, tuple(tiers), config, gains) for i in range(n)]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
             episodes = list(_progress(pool.map(run_one, jobs_args), n, progress))

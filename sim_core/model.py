@@ -82,7 +82,7 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     equality = ET.SubElement(root, "equality")
     for side in SIDES:
         ET.SubElement(equality, "weld", name=f"grasp.{side}", body1=f"hand.{side}", body2="ball",
-                      active="false", solref="0.02 1")
+                      active="false", solref="0.01 1")
     return ET.tostring(root, encoding="unicode")
 
 

@@ -8,6 +8,7 @@ quaternions are (w, x, y, z).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -65,10 +66,10 @@ class EpisodeResult:
 
     @property
     def catch_frame(self) -> int | None:
-        """Output frame index (0-based from release) nearest the catch, or None."""
+        """Output frame index (0-based from release) of the first frame at or after the catch, or None."""
         if self.catch_time is None:
             return None
-        return int(round(self.catch_time * self.fps))
+        return int(math.ceil(self.catch_time * self.fps - 1e-9))
 
     def summary(self) -> dict:
         """The ``catch --json`` object of the design sketch."""
