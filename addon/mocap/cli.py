@@ -230,6 +230,7 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
         return out
 
     out["outcome"] = result.outcome
+    out["reason"] = result.reason
     tpos = take_positions(result)
     try:
         if result.catch_time is None and result.outcome != "caught":
@@ -250,15 +251,20 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
     return out
 
 
+def options(argv) -> dict:
+    """The keyword arguments of ``run_compare`` for a ``compare`` command line (list of str)."""
+    a = build_parser().parse_args(argv)
+    return dict(mocap=a.mocap, ball=a.ball, take=a.take, reproduce=a.reproduce, units=a.units, map_spec=a.map,
+                scale_by_height=a.scale_by_height, ball_mass=a.ball_mass, ball_radius=a.ball_radius,
+                seed=a.seed, save_take=a.save_take, csv=a.csv, flight_time=a.flight_time, aim=a.aim)
+
+
 def compare_main(argv=None) -> int:
     """Parse ``argv`` (list of str, without the program name), run, print the JSON line. Returns 0, or
     2 with {"error": ...} printed when an input is wrong."""
-    args = build_parser().parse_args(argv)
+    kwargs = options(argv)
     try:
-        out = run_compare(mocap=args.mocap, ball=args.ball, take=args.take, reproduce=args.reproduce,
-                          units=args.units, map_spec=args.map, scale_by_height=args.scale_by_height,
-                          ball_mass=args.ball_mass, ball_radius=args.ball_radius, seed=args.seed,
-                          save_take=args.save_take, csv=args.csv, flight_time=args.flight_time, aim=args.aim)
+        out = run_compare(**kwargs)
     except ValueError as e:
         log(f"compare: {e}")
         print(json.dumps({"error": str(e)}))

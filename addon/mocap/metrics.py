@@ -207,7 +207,8 @@ def align(take_pos, take_catch: int, mocap_pos, mocap_catch: int, *, take_time: 
     a, b = take_pos[take_catch], mocap_pos[mocap_catch]
     scale = body_height(take_pos[0]) / body_height(mocap_pos[0]) if scale_by_height else 1.0
     ground = lambda p: np.array([p[J["pelvis"], 0], p[J["pelvis"], 1], 0.0])  # noqa: E731
-    return Alignment(heading(a) - heading(b), float(scale), ground(b), ground(a), mocap_time - take_time)
+    turn = (heading(a) - heading(b) + np.pi) % (2 * np.pi) - np.pi          # in [-pi, pi)
+    return Alignment(float(turn), float(scale), ground(b), ground(a), mocap_time - take_time)
 
 
 def resample(pos: np.ndarray, times: np.ndarray, at: np.ndarray) -> np.ndarray:

@@ -198,6 +198,85 @@ def _placement(mocap_pose: np.ndarray, take_pose, placement: str, offset: float)
     return (Matrix.Translation(target) @ Matrix.Rotation(rot, 4, 'Z') @ Matrix.Translation(-root))
 
 
+def add_stick_figure(arm, *, bones=None, radius: float = 0.025, color=(0.35, 0.55, 0.85, 1.0)) -> bpy.types.Object:
+    """A mesh of capsules along the bones of ``arm`` (all bones, or ``bones``), deformed by it, so the mocap
+    shows in renders (armatures do not render). Returns the mesh object, a child of ``arm``."""
+    import bmesh
+    from mathutils import Vector
+    name = f"{arm.name} Figure"
+    mesh = bpy.data.meshes.new(name)
+    obj = bpy.data.objects.new(name, mesh)
+    bm = bmesh.new()
+    deform = bm.verts.layers.deform.verify()
+    chosen = [b for b in arm.data.bones if bones is None or b.name in bones]
+    for i, b in enumerate(chosen):
+        obj.vertex_groups.new(name=b.name)
+        head, tail = b.head_local, b.tail_local
+        length = (tail - head).length
+        if length < 1e-3:
+            continue
+        rot = Vector((0, 0, 1)).rotation_difference((tail - head).normalized()).to_matrix().to_4x4()
+        mid = Matrix.Translation((head + tail) / 2)
+        verts = bmesh.ops.create_cone(bm, cap_ends=True, segments=10, radius1=radius, radius2=radius,
+                                      depth=length, matrix=mid @ rot)["verts"]
+        verts += bmesh.ops.create_uvsphere(bm, u_segments=10, v_segments=6, radius=radius * 1.2,
+                                           matrix=Matrix.Translation(head))["verts"]
+        for v in verts:
+            v[deform][i] = 1.0
+    bm.to_mesh(mesh)
+    bm.free()
+    mat = bpy.data.materials.get("Catch Mocap") or bpy.data.materials.new("Catch Mocap")
+    mat.diffuse_color = color
+    mesh.materials.append(mat)
+    obj.parent = arm
+    mod = obj.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    for coll in arm.users_collection:
+        coll.objects.link(obj)
+    return obj
+
+
+def add_ball_track(context, arm, ball_csv, *, radius: float = 0.12) -> bpy.types.Object:
+    """The tracked ball of the clip as an animated sphere ``Ball.<mocap name>``, a child of the mocap
+    armature ``arm`` (whose space is the clip's Z-up frame), on the mocap's scene frames."""
+    import bmesh
+    info = mocap_info(arm)
+    track = mocap_fit.read_ball_csv(ball_csv)
+    name = f"Ball.{arm.name}"
+    mesh = bpy.data.meshes.new(name)
+    bm = bmesh.new()
+    bmesh.ops.create_uvsphere(bm, u_segments=16, v_segments=8, radius=radius)
+    bm.to_mesh(mesh)
+    bm.free()
+    mat = bpy.data.materials.get("Catch Mocap Ball") or bpy.data.materials.new("Catch Mocap Ball")
+    mat.diffuse_color = (0.9, 0.45, 0.1, 1.0)
+    mesh.materials.append(mat)
+    ball = bpy.data.objects.new(name, mesh)
+    ball.parent = arm
+    ball["catch_motion_take"] = arm.name
+    for coll in arm.users_collection:
+        coll.objects.link(ball)
+    action = bpy.data.actions.new(name)
+    ad = ball.animation_data_create()
+    ad.action = action
+    frames = 1.0 + info["frame_shift"] + track.times * fps(context.scene)
+    if _SLOTTED:
+        from bpy_extras.anim_utils import action_ensure_channelbag_for_slot
+        slot = action.slots.new(id_type='OBJECT', name=ball.name)
+        ad.action_slot = slot
+        fcurves = action_ensure_channelbag_for_slot(action, slot).fcurves
+        new = lambda i: fcurves.new("location", index=i, group_name="Ball")  # noqa: E731
+    else:
+        new = lambda i: action.fcurves.new("location", index=i, action_group="Ball")  # noqa: E731
+    for i in range(3):
+        fc = new(i)
+        co = np.column_stack([frames, track.pos[:, i]]).astype(np.float32)
+        fc.keyframe_points.add(len(co))
+        fc.keyframe_points.foreach_set("co", co.ravel())
+        fc.update()
+    return ball
+
+
 # ---- action helpers (4.2 legacy actions and 4.4+ slotted actions) -----------------------------------
 
 def action_fcurves(action) -> list:

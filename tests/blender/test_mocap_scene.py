@@ -121,8 +121,9 @@ def test_bad_bvh_is_refused_and_the_scene_is_unchanged(ctx, mocap_ui, bpy_sessio
 
 
 def test_take_and_mocap_compare_with_keys_panel_and_csv(ctx, mocap_ui, bpy_session, reproduced, tmp_path):
-    if reproduced.outcome != "caught":
-        pytest.xfail(f"the reproduced SkillMimic throw was {reproduced.outcome}: {reproduced.reason}")
+    if reproduced.catch_time is None:      # the comparison aligns on the take's first hand-ball contact
+        pytest.xfail(f"the reproduced SkillMimic throw never touched a hand ({reproduced.outcome}: "
+                     f"{reproduced.reason})")
     bpy = bpy_session
     take = baked_take(ctx, reproduced)
     s = ctx.scene.catch_motion_mocap
@@ -169,6 +170,8 @@ def test_take_and_mocap_compare_with_keys_panel_and_csv(ctx, mocap_ui, bpy_sessi
 
 
 def test_ghost_sits_on_the_take_at_the_catch(ctx, mocap_ui, bpy_session, reproduced):
+    if reproduced.catch_time is None:
+        pytest.xfail(f"the reproduced SkillMimic throw never touched a hand ({reproduced.outcome})")
     scene = importlib.import_module(PKG + ".scene")
     M = importlib.import_module(PKG + ".metrics")
     take = baked_take(ctx, reproduced)
@@ -200,3 +203,19 @@ def test_bone_map_edit_and_user_preset(ctx, mocap_ui, bpy_session, tmp_path):
     assert bpy.ops.catch_motion.mocap_import() == {'FINISHED'}
     info = json.loads(s.mocap["catch_motion_mocap"])
     assert info["bone_map"]["bones"]["head"] == "Head"
+
+
+def test_stick_figure_and_ball_track_follow_the_mocap(ctx, mocap_ui, bpy_session):
+    """For renders: a mesh deformed by the mocap armature and the clip's ball, both under its placement."""
+    scene = importlib.import_module(PKG + ".scene")
+    smpl = maps(mocap_ui)["smpl"]
+    arm = scene.import_mocap(ctx, SKILL, bone_map=smpl, placement="BESIDE", ball_csv=str(BALL))
+    fig = scene.add_stick_figure(arm, bones=set(smpl.bones.values()))
+    ball = scene.add_ball_track(ctx, arm, BALL, radius=0.12)
+    assert fig.parent == arm and fig.modifiers[0].object == arm and len(fig.data.vertices) > 100
+    assert ball.name.startswith("Ball.")
+    f = json.loads(arm[scene.MOCAP_PROPERTY])["catch_frame"]
+    ctx.scene.frame_set(f)
+    wrists = scene.sample_heads(ctx.scene, arm, ["L_Wrist", "R_Wrist"], [f])[0].mean(axis=0)
+    # at the labelled contact the ball (radius 0.12 m) is in the hands
+    assert np.linalg.norm(np.array(ball.matrix_world.translation) - wrists) < 0.25
