@@ -66,15 +66,19 @@ def maps(mocap_ui):
     return importlib.import_module(PKG + ".bonemap").available_maps()
 
 
-@pytest.mark.parametrize("path, key", [(CMU, "cmu"), (SKILL, "smpl")])
-def test_blender_import_matches_the_plain_reader(ctx, mocap_ui, bpy_session, path, key):
-    """Joint positions of the imported armature equal bvh.py's forward kinematics (under the placement)."""
+@pytest.mark.parametrize("path, key, axes", [(CMU, "cmu", ("-Z", "Y")), (SKILL, "smpl", ("-Z", "Y")),
+                                             (SKILL, "smpl", ("X", "-Y"))])
+def test_blender_import_matches_the_plain_reader(ctx, mocap_ui, bpy_session, path, key, axes):
+    """Joint positions of the imported armature equal bvh.py's forward kinematics (under the placement),
+    also with other axis options."""
     scene = importlib.import_module(PKG + ".scene")
     cli = importlib.import_module(PKG + ".cli")
     bone_map = maps(mocap_ui)[key]
-    arm = scene.import_mocap(ctx, path, bone_map=bone_map, placement="GHOST")
+    arm = scene.import_mocap(ctx, path, bone_map=bone_map, placement="GHOST", axis_forward=axes[0],
+                             axis_up=axes[1])
     info = json.loads(arm[scene.MOCAP_PROPERTY])
     clip, _, pos, s = cli.load_mocap(path)
+    pos = pos @ scene.axis_matrix("-Z", "Y") @ scene.axis_matrix(*axes).T      # load_mocap assumes -Z, Y
     assert info["scale"] == pytest.approx(s) and info["frames"] == clip.n_frames
     assert arm.data.display_type == 'WIRE' and arm.show_in_front
     # at 30 fps scene frames, BVH frame k (60 fps) sits on scene frame 1 + shift + k / 2
