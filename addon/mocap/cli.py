@@ -72,11 +72,13 @@ def pick_map(spec: str, joint_names) -> bonemap.BoneMap:
 
 def guess_scale(units: str, clip: bvh.BvhClip, bone_map: bonemap.BoneMap) -> float:
     """Metres per BVH unit for ``units``. AUTO judges by size: a standing-height proxy (legs plus trunk,
-    about 1.0-1.5 m for adults) of 0.5-3 file units means metres, 8-40 CMU units, 50-300 centimetres."""
+    about 1.0-1.5 m for adults) of 0.5-3 file units means metres, 8-30 CMU units, 35-75 inches,
+    80-300 centimetres."""
     if units != "AUTO":
         return bvh.UNIT_PRESETS[units]
     size = metrics.body_height(clip.positions(bone_map.sources(), scale=1.0)[0])
-    for lo, hi, key in ((0.5, 3.0, "METRES"), (8.0, 40.0, "CMU"), (50.0, 300.0, "CENTIMETRES")):
+    for lo, hi, key in ((0.5, 3.0, "METRES"), (8.0, 30.0, "CMU"), (35.0, 75.0, "INCHES"),
+                        (80.0, 300.0, "CENTIMETRES")):
         if lo <= size <= hi:
             return bvh.UNIT_PRESETS[key]
     raise ValueError(f"cannot tell the units of the BVH (body size {size:.3g} file units); "
