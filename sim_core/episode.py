@@ -22,6 +22,7 @@ from .config import CatchConfig
 from .controllers import cross_rows
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
+from .policy import policy_schedule
 from .result import PHASES, EpisodeResult
 from .skills import Command, HandTarget, WholeBody, load_gains
 from .throws import ThrowSpec
@@ -75,7 +76,10 @@ class Episode:
     def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None, gains=None):
         self.throw, self.config, self.seed = throw, config, int(seed)
         gains = gains or load_gains()
+        if schedule is None and config.schedule == "policy":
+            schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
+        self.stop_at_reward = False       # training: end as soon as the terminal reward is known
         self.model = load_model(throw.ball)
         self.data = mujoco.MjData(self.model)
         self.layout = L = Layout(self.model)
@@ -155,6 +159,9 @@ class Episode:
     def finished(self, t: float) -> bool:
         if t >= self.config.max_time:
             return True
+        if self.stop_at_reward and (self.arrived is not None or self.contact_time is not None
+                                    or t >= self.plan.interception_time):
+            return True
         if self.fell_at is not None:
             return t >= self.fell_at + 0.5
         if self.contact_time is not None:
@@ -174,7 +181,8 @@ class Episode:
                 d_hand, d_ball, d_com = self.distances()
                 if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
                     self.arrived = (t, d_ball, d_com)
-                if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com):
+                full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
+                if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
                     self.enter(next_phase(self.phase), t)
                 kp, kd = self.hand_gains(self.phase)
                 for s in self.sides:
