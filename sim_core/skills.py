@@ -18,9 +18,12 @@ import mujoco
 import numpy as np
 
 from . import controllers as ctl
+from .locomotion import Gait, Stepper, heading_frame, leg_ik
 from .model import RIGS, SIDES, Layout
 
 GAINS_TOML = RIGS / "catcher" / "gains.toml"
+SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
+SOLE_HALF_WIDTH = 0.035   # m, and across it
 
 
 @functools.lru_cache(maxsize=4)
@@ -51,12 +54,16 @@ class Command:
 
     com: (3,) m target COM (None: over the middle of the feet at standing height). com_kp, com_kd:
     None for the standing gains. hands: side -> HandTarget for the hands that reach; others rest.
+    walk_to: (2,) m where the COM should end up (None: stay); the character steps there and stands.
+    heading: rad, the facing to end with (0 faces -Y; None keeps the present one).
     """
 
     com: np.ndarray | None = None
     com_kp: float | None = None
     com_kd: float | None = None
     hands: dict = field(default_factory=dict)
+    walk_to: np.ndarray | None = None
+    heading: float | None = None
 
 
 class WholeBody:
@@ -77,6 +84,9 @@ class WholeBody:
         self._vel6 = np.zeros(6)
         self.arm_free = {s: np.array([layout.index(f"shoulder.{s}_x"), layout.index(f"shoulder.{s}_y"),
                                       layout.index(f"elbow.{s}_x")]) for s in SIDES}
+        self.gait = Gait(**self.gains.get("walk", {}))
+        self.stepper = Stepper(layout, self.gait)
+        self.target_yaw = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
@@ -93,6 +103,147 @@ class WholeBody:
         left = min(max(left, 0.0), 1.0)
         return left, 1.0 - left
 
+    def yaw(self, data: mujoco.MjData) -> float:
+        """Heading rad of the pelvis (0 faces -Y, positive turns toward +X... i.e. to the catcher's left)."""
+        fwd = data.xmat[self.layout.pelvis].reshape(3, 3) @ np.array([0.0, -1.0, 0.0])
+        return math.atan2(fwd[0], -fwd[1])
+
+    def pelvis_torque(self, data: mujoco.MjData, yaw: float, kp: float, kd: float,
+                      yaw_scale: float = 1.0) -> np.ndarray:
+        """Virtual pelvis torque (3,) N m toward upright at heading ``yaw`` (the torque distribution's input);
+        its vertical (turning) part is scaled by ``yaw_scale`` so a stance foot is not spun on the floor."""
+        half = 0.5 * yaw
+        target = np.array([math.cos(half), 0.0, 0.0, math.sin(half)])
+        torque = kp * ctl.orientation_error(target, data.xquat[self.layout.pelvis]) - kd * data.cvel[self.layout.pelvis, :3]
+        torque[2] *= yaw_scale
+        return torque
+
+    def walk_state(self, data: mujoco.MjData, command: Command) -> dict | None:
+        """Advance the stance/swing machine; returns the walking targets {"v": (2,) m/s, "yaw": rad} while
+        the character steps, None while it stands. Steps start when a walk is asked or when the COM's
+        capture point leaves the feet (balance recovery), and end on landing once there is no need."""
+        kin, st, gait = self.kin, self.stepper, self.gait
+        t = data.time
+        if command.heading is not None:
+            self.target_yaw = command.heading
+        elif self.target_yaw is None:
+            self.target_yaw = self.yaw(data)
+        yaw_err = (self.target_yaw - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
+        to_go = np.zeros(2) if command.walk_to is None else np.asarray(command.walk_to, float) - kin.com[:2]
+        speed = float(np.linalg.norm(kin.com_vel[:2]))
+        far = gait.arrive if st.state == "double" else 0.5 * gait.arrive
+        need_walk = float(np.linalg.norm(to_go)) > far or abs(yaw_err) > math.radians(8)
+        capture = kin.com[:2] + kin.com_vel[:2] * math.sqrt(max(kin.com[2], 0.5) / 9.81)
+        need_balance = not self.inside_feet(data, capture, margin=0.03)
+        v_des = to_go * gait.speed_gain
+        n = float(np.linalg.norm(v_des))
+        if n > gait.speed:
+            v_des *= gait.speed / n
+        walking = {"v": v_des, "yaw": self.yaw(data) + float(np.clip(yaw_err, -0.5, 0.5))}
+        if st.state == "double":
+            if not (need_walk or need_balance):
+                return None
+            left = heading_frame(self.yaw(data)).T @ (v_des if need_walk else kin.com_vel[:2])
+            stance = "R" if left[1] > 0.05 else "L"          # step first with the leg on the side to go
+            st.start(t, stance, data.xpos[self.layout.foot[{"L": "R", "R": "L"}[stance]]])
+            return walking
+        swing = st.swing
+        if st.update(t, self.foot_down(data, swing)):
+            if need_walk or need_balance or speed > 0.25:
+                st.start(t, swing, data.xpos[self.layout.foot[st.state]])
+            else:
+                st.state = "double"
+                return None
+        return walking
+
+    def inside_feet(self, data: mujoco.MjData, point: np.ndarray, margin: float) -> bool:
+        """Whether ``point`` (2,) m lies within the feet's bounding box grown by ``margin`` m."""
+        L = self.layout
+        corners = []
+        for side in SIDES:
+            g = L.foot_geom[side]
+            R = data.geom_xmat[g].reshape(3, 3)
+            for sx in (-1, 1):
+                for sy in (-1, 1):
+                    corners.append(data.geom_xpos[g] + R @ (self.model.geom_size[g] * np.array([sx, sy, 0.0])))
+        c = np.array(corners)[:, :2]
+        return bool(np.all(point >= c.min(axis=0) - margin) and np.all(point <= c.max(axis=0) + margin))
+
+    def foot_down(self, data: mujoco.MjData, side: str) -> bool:
+        """Whether the foot of ``side`` touches the floor."""
+        L = self.layout
+        if data.ncon == 0:
+            return False
+        pairs = data.contact.geom[:data.ncon]
+        g, f = L.foot_geom[side], L.floor_geom
+        return bool(np.any(((pairs[:, 0] == g) & (pairs[:, 1] == f)) | ((pairs[:, 1] == g) & (pairs[:, 0] == f))))
+
+    def double_stance(self, data: mujoco.MjData, command: Command, walking) -> np.ndarray:
+        """Leg torques (29,) of standing (thesis Fig. 3.6): a COM force through both legs, half each, with
+        the foot as the base of each chain; each leg carries its share of the weight straight up at its
+        hip; the pelvis kept upright by a virtual torque the hips share (torque distribution, Eq. 3.8)."""
+        kin, L, stand = self.kin, self.layout, self.gains["stand"]
+        if command.com is None:
+            mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
+            target = np.array([mid[0], mid[1], self.standing_com_height or kin.com[2]])
+        else:
+            target = np.asarray(command.com, float)
+        kp = stand["com_kp"] if command.com_kp is None else command.com_kp
+        kd = stand["com_kd"] if command.com_kd is None else command.com_kd
+        force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
+        tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
+        weight = L.mass * 9.81
+        for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
+            lever = ctl.cross_rows(kin.axis, data.xpos[thigh] - kin.anchor)
+            tau -= lever[:, 2] * (share * weight) * self.mask[f"leg.{side}"]
+        t_pelvis = self.pelvis_torque(data, self.target_yaw if self.target_yaw is not None else 0.0,
+                                      stand["pelvis_kp"], stand["pelvis_kd"])
+        tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
+        return tau
+
+    def single_stance(self, data: mujoco.MjData, walking: dict, q_des: np.ndarray) -> np.ndarray:
+        """Leg torques (29,) while one foot swings (thesis Fig. 3.5); writes the legs' PD targets into
+        ``q_des``. Swing leg: foot placement, swing path, IK. Stance leg: COM force with the foot as the
+        base, the weight at the stance hip, and the pelvis torque on the stance hip (Eq. 3.8)."""
+        kin, L, st, gait = self.kin, self.layout, self.stepper, self.gait
+        stance, swing = st.state, st.swing
+        h_st, h_sw = st.hinge[stance], st.hinge[swing]
+        # swing leg: where to land, where the ankle is on its path, angles by IK
+        landing = st.landing(kin.com, kin.com_vel, walking["v"], walking["yaw"], swing)
+        ankle = st.swing_target(landing)
+        R = data.xmat[L.pelvis].reshape(3, 3)
+        hip = data.xpos[self.thighs[SIDES.index(swing)]]
+        hx, hy, knee = leg_ik(R.T @ (ankle - hip))
+        q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
+        turn = (walking["yaw"] - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
+        q_des[h_sw["hip_z"]] = float(np.clip(turn, -0.6, 0.6))       # the swing foot lands facing the heading
+        q_des[h_sw["ankle_x"]] = -(hx + knee)
+        q_des[h_sw["ankle_y"]] = -hy
+        # stance leg: knee keeps its bend; hip and ankle are moved by the virtual forces alone
+        for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y"):
+            q_des[h_st[k]] = kin.q[h_st[k]]
+        target_h = self.standing_com_height or 0.99
+        force = np.array([*(gait.com_kd * (walking["v"] - kin.com_vel[:2])),
+                          gait.com_kp * (target_h - kin.com[2]) - 0.2 * gait.com_kd * kin.com_vel[2]])
+        # the weight rides on the stance leg like an inverted pendulum: along the line from ankle to COM
+        line = kin.com - data.xpos[L.foot[stance]]
+        force = force + (L.mass * 9.81 / max(line[2], 0.3)) * line
+        mask = self.mask[f"leg.{stance}"]
+        tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * mask
+        # the ankle can only push as far as the sole reaches: keep the centre of pressure under the foot
+        weight = L.mass * 9.81
+        for k, reach in (("ankle_x", SOLE_HALF_LENGTH), ("ankle_y", SOLE_HALF_WIDTH)):
+            j = h_st[k]
+            tau[j] = float(np.clip(tau[j], -weight * reach, weight * reach))
+        # torque distribution: the stance hip gives the pelvis its torque, minus what the swing hip does
+        t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
+        sw = [h_sw["hip_x"], h_sw["hip_y"], h_sw["hip_z"]]
+        sw_tau = self.servo.kp[sw] * (q_des[sw] - kin.q[sw]) - self.servo.kd[sw] * kin.qd[sw]
+        t_swing = kin.axis[sw].T @ sw_tau
+        st_hip = [h_st["hip_x"], h_st["hip_y"], h_st["hip_z"]]
+        tau[st_hip] += kin.axis[st_hip] @ (-t_pelvis - t_swing)
+        return tau
+
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
 
@@ -103,29 +254,15 @@ class WholeBody:
         L, stand = self.layout, self.gains["stand"]
         tau = ctl.anti_gravity(kin)
 
-        # Standing balance (thesis Fig. 3.6): a COM force through both legs, half each, with the foot as the
-        # base of each chain; each leg carries its share of the weight straight up at its hip; the pelvis
-        # is kept upright by a virtual torque that the hips share (torque distribution, Eq. 3.8).
-        if command.com is None:
-            mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
-            target = np.array([mid[0], mid[1], self.standing_com_height or kin.com[2]])
+        q_des = self.q_stand.copy()
+        walking = self.walk_state(data, command)
+        if self.stepper.state == "double":
+            tau += self.double_stance(data, command, walking)
         else:
-            target = np.asarray(command.com, float)
-        kp = stand["com_kp"] if command.com_kp is None else command.com_kp
-        kd = stand["com_kd"] if command.com_kd is None else command.com_kd
-        force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
-        tau += (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
-        weight = L.mass * 9.81
-        for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
-            lever = ctl.cross_rows(kin.axis, data.xpos[thigh] - kin.anchor)
-            tau -= lever[:, 2] * (share * weight) * self.mask[f"leg.{side}"]
-        t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(self.pelvis_upright, data.xquat[L.pelvis])
-                    - stand["pelvis_kd"] * data.cvel[L.pelvis, :3])
-        tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
+            tau += self.single_stance(data, walking, q_des)
 
         # Reaching: a virtual force at each active palm, through its arm and a share through the waist.
         reach = self.gains["reach"]
-        q_des = self.q_stand.copy()
         for side, hand in command.hands.items():
             free = self.arm_free[side]                      # the hand force alone moves these hinges;
             q_des[free] = kin.q[free]                       # arm twist and wrist keep springs to neutral

@@ -1,0 +1,166 @@
+"""Walking (thesis sections 3.2.1-3.2.2 and 3.3): stance/swing states, foot placement, swing and stance legs.
+
+``Stepper`` keeps the stance/swing state machine (double, left or right stance, the phase parameter
+phi = t / T) and, while a step is under way, computes the legs' part of the controls:
+  - swing leg: the landing point from the inverted pendulum (Eq. 3.5) on top of the desired velocity,
+    a Catmull-Rom path through lift-off, a mid-point at step height and the landing point, and analytic
+    inverse kinematics of the two-link leg (hip, knee), foot kept flat; PD servos track the angles;
+  - stance leg: the virtual COM force (Eq. 3.6) through the stance chain with the foot as its base, the
+    body's weight carried at the stance hip, and the virtual pelvis torque given to the stance hip
+    (torque distribution, Eq. 3.8: tau_stance = -tau_pelvis - tau_swing).
+Directions are in the heading frame: forward is the catcher's facing direction (-Y when heading is 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .model import SIDES
+
+G = 9.81
+THIGH = SHIN = 0.43        # m, segment lengths (rigs/catcher/catcher.xml)
+ANKLE_HEIGHT = 0.07        # m, ankle above the sole
+
+
+@dataclass(frozen=True)
+class Gait:
+    """Gait parameters (rigs/catcher/gains.toml [walk]).
+
+    step_time s, step_height m, stance_width m (between the feet), speed m/s (largest walking speed),
+    speed_gain 1/s (desired speed per metre to go), placement_gain (scales the inverted-pendulum step),
+    velocity_lead s (how far the landing point leads the desired velocity), com_kd N s/m (stance COM
+    velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
+    the stance foot's grip on the floor limits), arrive m
+    (closer than this the walk ends), turn_rate rad/s.
+    """
+
+    step_time: float = 0.4
+    step_height: float = 0.07
+    stance_width: float = 0.18
+    speed: float = 0.7
+    speed_gain: float = 1.2
+    placement_gain: float = 1.0
+    velocity_lead: float = 0.12
+    com_kd: float = 150.0
+    com_kp: float = 1500.0
+    pelvis_kp: float = 500.0
+    pelvis_kd: float = 50.0
+    yaw_scale: float = 0.2
+    arrive: float = 0.06
+    turn_rate: float = 1.5
+
+
+def heading_frame(yaw: float) -> np.ndarray:
+    """(2, 2) rotation whose columns are the forward and left unit vectors of heading ``yaw`` rad
+    (yaw 0 faces -Y, left is +X)."""
+    fwd = np.array([math.sin(yaw), -math.cos(yaw)])
+    left = np.array([math.cos(yaw), math.sin(yaw)])
+    return np.stack([fwd, left], axis=1)
+
+
+def inverted_pendulum_step(v: float, h: float) -> float:
+    """Eq. 3.5: displacement m of the foot from the COM that brings a COM moving at ``v`` m/s at height
+    ``h`` m to rest over the foot."""
+    return v * math.sqrt(h / G + v * v / (4 * G * G))
+
+
+def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
+    """Point (3,) on the centripetal-free (uniform) Catmull-Rom curve through p0, p1, p2 at s in [0, 1]
+    (the first half runs p0 -> p1, the second p1 -> p2; end tangents mirror the inner ones)."""
+    p0, p1, p2 = (np.asarray(p, float) for p in (p0, p1, p2))
+    pre, post = 2 * p0 - p1, 2 * p2 - p1
+    if s < 0.5:
+        a, b, c, d, u = pre, p0, p1, p2, 2 * s
+    else:
+        a, b, c, d, u = p0, p1, p2, post, 2 * s - 1
+    u2, u3 = u * u, u * u * u
+    return 0.5 * ((2 * b) + (-a + c) * u + (2 * a - 5 * b + 4 * c - d) * u2 + (-a + 3 * b - 3 * c + d) * u3)
+
+
+def leg_ik(d: np.ndarray) -> tuple[float, float, float]:
+    """Hip x, hip y and knee angles (rad) that put the ankle at ``d`` (3,) m from the hip, in the pelvis
+    frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive)."""
+    n = float(np.linalg.norm(d))
+    n = min(max(n, 0.25), THIGH + SHIN - 1e-3)
+    cos_knee = (THIGH**2 + SHIN**2 - n * n) / (2 * THIGH * SHIN)
+    knee = math.pi - math.acos(max(-1.0, min(1.0, cos_knee)))
+    v_y, v_z = SHIN * math.sin(knee), -(THIGH + SHIN * math.cos(knee))
+    d = d * (n / max(float(np.linalg.norm(d)), 1e-9))
+    hip_y = math.asin(max(-1.0, min(1.0, d[0] / v_z)))
+    u_y, u_z = v_y, math.cos(hip_y) * v_z
+    hip_x = math.atan2(d[2], d[1]) - math.atan2(u_z, u_y)
+    hip_x = (hip_x + math.pi) % (2 * math.pi) - math.pi
+    return hip_x, hip_y, knee
+
+
+class Stepper:
+    """The stance/swing state machine and the legs' controls while stepping.
+
+    ``state`` is "double", "L" (left stance, right leg swinging) or "R"; ``phi`` in [0, 1) the part of
+    the current step done. ``update(t, ...)`` advances it; ``legs(...)`` returns the legs' PD targets and
+    feed-forward torques during single stance.
+    """
+
+    def __init__(self, layout, gait: Gait):
+        self.layout, self.gait = layout, gait
+        self.state = "double"
+        self.t0 = 0.0
+        self.phi = 0.0
+        self.lift_off = None
+        self.steps = 0
+        L = layout
+        self.hinge = {s: {k: L.index(h) for k, h in (("hip_x", f"hip.{s}_x"), ("hip_y", f"hip.{s}_y"),
+                                                      ("hip_z", f"hip.{s}_z"), ("knee", f"knee.{s}_x"),
+                                                      ("ankle_x", f"ankle.{s}_x"), ("ankle_y", f"ankle.{s}_y"))}
+                      for s in SIDES}
+
+    @property
+    def swing(self) -> str | None:
+        return {"L": "R", "R": "L"}.get(self.state)
+
+    def start(self, t: float, stance: str, foot_pos: np.ndarray) -> None:
+        """Begin single stance on ``stance``; the other foot lifts off from ``foot_pos`` (3,) m."""
+        self.state, self.t0, self.phi = stance, t, 0.0
+        self.lift_off = foot_pos.copy()
+        self.steps += 1
+
+    def update(self, t: float, swing_down: bool) -> bool:
+        """Advance phi; returns True when the swing foot has landed (phi >= 1, or touching after half)."""
+        if self.state == "double":
+            return False
+        self.phi = (t - self.t0) / self.gait.step_time
+        return self.phi >= 1.0 or (self.phi > 0.55 and swing_down)
+
+    def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,
+                swing: str) -> np.ndarray:
+        """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement of the
+        velocity error ahead of the COM, plus the desired velocity's lead, plus half the stance width
+        to the swing leg's side (all in the heading frame)."""
+        g = self.gait
+        frame = heading_frame(yaw)
+        v = frame.T @ com_vel[:2]                       # (forward, left) m/s
+        vd = frame.T @ v_des
+        h = max(com[2], 0.5)
+        step = np.array([inverted_pendulum_step(v[0], h), inverted_pendulum_step(v[1], h)])
+        step = g.placement_gain * step + g.velocity_lead * vd
+        step[1] += (0.5 if swing == "L" else -0.5) * g.stance_width
+        step = np.clip(step, [-0.45, -0.5], [0.55, 0.5])
+        if swing == "L":
+            step[1] = max(step[1], 0.08)
+        else:
+            step[1] = min(step[1], -0.08)
+        xy = com[:2] + frame @ step
+        return np.array([xy[0], xy[1], 0.0])
+
+    def swing_target(self, landing: np.ndarray) -> np.ndarray:
+        """Ankle position (3,) m along the swing path at the current phase."""
+        mid = 0.5 * (self.lift_off + landing)
+        mid[2] = self.gait.step_height
+        s = min(max(self.phi, 0.0), 1.0)
+        p = catmull_rom(np.array([*self.lift_off[:2], 0.0]), mid, landing, s)
+        p[2] = max(p[2], 0.0) + ANKLE_HEIGHT
+        return p

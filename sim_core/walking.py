@@ -1,0 +1,153 @@
+"""Walk-to-point episodes and their evaluation (thesis 3.3, issue "locomotion").
+
+``walk_to(target, heading)`` starts from the settled standing pose, walks, slows and stands again at the
+target; the result is an EpisodeResult (so a walk bakes like a catch) whose diagnostics hold the walk
+figures: fell, position_error m, heading_error_deg, time_to_arrive s, mean_stance_slip m,
+max_external_force N (must be 0), max_torque_fraction.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from . import __version__
+from .episode import CONTROL_EVERY, FALL_PELVIS_HEIGHT, park_ball, standing_state
+from .model import BODY_NAMES, SIDES, BallSpec, Layout, load_model, rest_frames
+from .result import EpisodeResult
+from .skills import Command, WholeBody, load_gains
+
+ARRIVED = 0.10     # m, within this of the target and standing still counts as arrived
+
+
+def walk_to(target, heading_deg: float | None = None, *, max_time: float = 8.0, fps: float = 30.0,
+            gains: dict | None = None, push=None) -> EpisodeResult:
+    """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
+
+    ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
+    it is reported as push_force and is the only external force allowed (max_external_force excludes it).
+    """
+    target = np.asarray(target, float)
+    if target.shape != (2,) or not np.all(np.isfinite(target)):
+        raise ValueError(f"walk target {target} must be 2 finite numbers (x, y) m")
+    ball = BallSpec()
+    gains = gains or load_gains()
+    model = load_model(ball)
+    data = mujoco.MjData(model)
+    L = Layout(model)
+    body = WholeBody(model, L, gains)
+    qpos, qvel, height = standing_state(ball, gains)
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    park_ball(data, L)
+    body.standing_com_height = height
+    mujoco.mj_forward(model, data)
+    heading = None if heading_deg is None else math.radians(heading_deg)
+    command = Command(walk_to=target, heading=heading)
+    torso = L.model_body("torso")
+    frames, slips, external, torque = [], [], 0.0, 0.0
+    planted = {}
+    arrived_at, fell = None, ""
+    wall = time.perf_counter()
+    n_steps = int(max_time / model.opt.timestep)
+    every = max(1, int(round(1.0 / (fps * model.opt.timestep))))
+    for i in range(n_steps):
+        if i % every == 0:
+            frames.append((data.time, data.xpos[L.bodies].copy(), data.xquat[L.bodies].copy()))
+        if push is not None:
+            force, start, duration = push
+            data.xfrc_applied[torso, :3] = force if start <= data.time < start + duration else 0.0
+        mujoco.mj_step1(model, data)
+        if i % CONTROL_EVERY == 0:
+            body.step(data, command)
+            external = max(external, _external(data, L, torso if push is not None else None))
+            torque = max(torque, float(np.max(np.abs(data.actuator_force[L.act]) / L.torque_limit)))
+            _track_slip(body, data, L, planted, slips)
+            com = data.subtree_com[L.pelvis]
+            if data.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
+                fell = "the pelvis dropped below 0.6 m"
+            close = np.linalg.norm(com[:2] - target) < ARRIVED
+            still = body.stepper.state == "double" and np.linalg.norm(data.subtree_linvel[L.pelvis][:2]) < 0.05
+            if arrived_at is None and close and still:
+                arrived_at = float(data.time)
+            elif not (close and still):
+                arrived_at = None
+        mujoco.mj_step2(model, data)
+        if fell or (arrived_at is not None and data.time > arrived_at + 1.0):
+            break
+    com = data.subtree_com[L.pelvis]
+    yaw_err = 0.0 if heading is None else math.degrees(
+        (heading - body.yaw(data) + math.pi) % (2 * math.pi) - math.pi)
+    times, pos, quat = (np.array(x) for x in zip(*frames))
+    rest_pos, rest_quat = rest_frames(model)
+    diagnostics = {
+        "fell": bool(fell), "position_error": round(float(np.linalg.norm(com[:2] - target)), 4),
+        "heading_error_deg": round(abs(yaw_err), 2),
+        "time_to_arrive": arrived_at, "mean_stance_slip": round(float(np.mean(slips)) if slips else 0.0, 5),
+        "steps": body.stepper.steps, "max_external_force": external, "max_torque_fraction": round(torque, 4),
+        "push_force": None if push is None else float(np.linalg.norm(push[0])),
+        "sim_seconds": round(float(data.time), 4), "wall_seconds": round(time.perf_counter() - wall, 4),
+    }
+    outcome = "fell" if fell else "arrived" if arrived_at is not None else "not arrived"
+    return EpisodeResult(
+        fps=fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat, rest_pos=rest_pos,
+        rest_quat=rest_quat, ball_pos=np.tile(data.qpos[L.ball_qpos:L.ball_qpos + 3], (len(times), 1)),
+        phase=np.zeros(len(times), np.uint8), outcome=outcome, strategy="walk", reason=fell,
+        interception_com=np.array([*target, 0.0]), diagnostics=diagnostics,
+        throw={"walk_to": target.tolist(), "heading_deg": heading_deg}, policy="walk", version=__version__)
+
+
+def _external(data, L, pushed_body) -> float:
+    """Largest external force/torque on the character, leaving out the test push on ``pushed_body``."""
+    xfrc = data.xfrc_applied[L.bodies].copy()
+    if pushed_body is not None:
+        xfrc[list(L.bodies).index(pushed_body)] = 0.0
+    return max(float(np.abs(xfrc).max()), float(np.abs(data.qfrc_applied).max()))
+
+
+def _track_slip(body, data, L, planted: dict, slips: list) -> None:
+    """During single stance, how far the stance foot's sole moves from where that stance began (m)."""
+    state = body.stepper.state
+    if state not in SIDES:
+        planted.clear()
+        return
+    foot = data.geom_xpos[L.foot_geom[state]][:2].copy()
+    key = (state, body.stepper.steps)
+    if key not in planted:
+        planted.clear()
+        planted[key] = foot
+        slips.append(0.0)
+    slips[-1] = max(slips[-1], float(np.linalg.norm(foot - planted[key])))
+
+
+def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float = 2.5,
+                   with_heading: bool = False) -> list[tuple[np.ndarray, float | None]]:
+    """``n`` targets lo..hi m from the standing COM in any direction; headings in +-90 deg if asked."""
+    out = []
+    for _ in range(n):
+        r, a = rng.uniform(lo, hi), rng.uniform(-math.pi, math.pi)
+        heading = float(rng.uniform(-90, 90)) if with_heading else None
+        out.append((np.array([r * math.cos(a), -0.08 + r * math.sin(a)]), heading))
+    return out
+
+
+def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False) -> dict:
+    """Walk to ``n`` random targets; the rates and figures of the locomotion issue."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for target, heading in random_targets(rng, n, with_heading=with_heading):
+        d = walk_to(target, heading, gains=gains).diagnostics
+        ok = (not d["fell"] and d["time_to_arrive"] is not None and d["position_error"] <= ARRIVED
+              and (heading is None or d["heading_error_deg"] <= 15.0))
+        rows.append({**d, "target": target.round(3).tolist(), "heading": heading, "ok": ok})
+    arrive = [r["time_to_arrive"] for r in rows if r["time_to_arrive"] is not None]
+    return {"n": n, "seed": seed, "success_rate": float(np.mean([r["ok"] for r in rows])),
+            "fall_rate": float(np.mean([r["fell"] for r in rows])),
+            "mean_position_error": float(np.mean([r["position_error"] for r in rows])),
+            "mean_time_to_arrive": float(np.mean(arrive)) if arrive else None,
+            "mean_stance_slip": float(np.mean([r["mean_stance_slip"] for r in rows])),
+            "max_external_force": max(r["max_external_force"] for r in rows),
+            "max_torque_fraction": max(r["max_torque_fraction"] for r in rows),
+            "episodes": rows}

@@ -1,0 +1,126 @@
+"""Tune controller gains by a random search over episodes, and write the best into rigs/catcher/gains.toml.
+
+Each trial draws values for the named parameters (uniform in their ranges, log-uniform when the range
+spans more than a factor of 4), runs suite throws on the training seeds and scores the trial by catch
+rate minus fall rate (falls count double), the mean thesis reward breaking ties. Seeds 1000 and up are
+for tuning; tests and docs use others.
+
+    .venv/bin/python tools/tune.py --param phase_scale.hand_scale=1:6 --param reach.waist_share=0:0.5 \\
+        --tier reach --trials 20 --n 30 --seed 1000 [--write]
+
+Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
+same command gives the same choice.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from sim_core.evaluate import evaluate  # noqa: E402
+from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
+from sim_core.throws import TIERS  # noqa: E402
+
+
+def parse_param(text: str) -> tuple[str, str, float, float]:
+    """'section.key=lo:hi' -> (section, key, lo, hi)."""
+    try:
+        name, span = text.split("=")
+        section, key = name.rsplit(".", 1)
+        lo, hi = (float(v) for v in span.split(":"))
+    except ValueError:
+        raise SystemExit(f"--param {text!r} must look like section.key=low:high")
+    return section, key, lo, hi
+
+
+def draw(rng: np.random.Generator, lo: float, hi: float) -> float:
+    if lo > 0 and hi / lo > 4:
+        return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+    return float(rng.uniform(lo, hi))
+
+
+def with_values(gains: dict, values: dict) -> dict:
+    out = copy.deepcopy(gains)
+    for (section, key), v in values.items():
+        node = out
+        for part in section.split("."):
+            node = node[part]
+        node[key] = v
+    return out
+
+
+def score(summary: dict) -> tuple[float, float]:
+    return summary["catch_rate"] - 2.0 * summary["fall_rate"], summary["mean_reward"] or -1e9
+
+
+def write_values(path: Path, values: dict) -> None:
+    """Replace ``key = number`` lines inside their [section] of the TOML text, keeping comments."""
+    text = path.read_text()
+    for (section, key), v in values.items():
+        header = re.search(rf"^\[{re.escape(section)}\]\s*$", text, re.M)
+        if not header:
+            raise SystemExit(f"no [{section}] section in {path}")
+        nxt = re.search(r"^\[", text[header.end():], re.M)
+        end = header.end() + (nxt.start() if nxt else len(text) - header.end())
+        body = text[header.end():end]
+        body, n = re.subn(rf"^({re.escape(key)}\s*=\s*)[-0-9.eE+]+", lambda m: f"{m.group(1)}{v:.4g}", body,
+                          count=1, flags=re.M)
+        if n != 1:
+            raise SystemExit(f"no numeric {key} in [{section}] of {path}")
+        text = text[:header.end()] + body + text[end:]
+    path.write_text(text)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
+    p.add_argument("--tier", action="append", choices=TIERS)
+    p.add_argument("--trials", type=int, default=20)
+    p.add_argument("--n", type=int, default=30, help="throws per trial")
+    p.add_argument("--seed", type=int, default=1000, help="training suite seed (use 1000 and up)")
+    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--write", action="store_true", help=f"write the best values into {GAINS_TOML}")
+    a = p.parse_args(argv)
+    params = [parse_param(t) for t in a.param]
+    tiers = tuple(a.tier) if a.tier else TIERS
+    base = load_gains()
+    rng = np.random.default_rng(a.seed)
+    current = {(s, k): _get(base, s, k) for s, k, _, _ in params}
+    trials = [current] + [{(s, k): draw(rng, lo, hi) for s, k, lo, hi in params} for _ in range(a.trials)]
+    best = None
+    for i, values in enumerate(trials):
+        summary = evaluate(a.n, a.seed, tiers, gains=with_values(base, values), jobs=a.jobs)
+        sc = score(summary)
+        label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
+        print(f"trial {i:3d} {'(current)' if i == 0 else '':9} catch {summary['catch_rate']:.3f} "
+              f"fall {summary['fall_rate']:.3f} reward {summary['mean_reward'] or 0:9.1f}  {label}",
+              file=sys.stderr)
+        if best is None or sc > best[0]:
+            best = (sc, values, summary)
+    sc, values, summary = best
+    if a.write:
+        write_values(GAINS_TOML, values)
+    print(json.dumps({"best": {f"{s}.{k}": v for (s, k), v in values.items()},
+                      "catch_rate": summary["catch_rate"], "fall_rate": summary["fall_rate"],
+                      "mean_reward": summary["mean_reward"], "written": a.write}))
+    return 0
+
+
+def _get(gains: dict, section: str, key: str) -> float:
+    node = gains
+    for part in section.split("."):
+        node = node[part]
+    return float(node[key])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
