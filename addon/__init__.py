@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import bpy
 
-from . import mocap, operators, panel, properties
+from . import cli, mocap, operators, panel, properties
 
+_cli_handle = None
 _CLASSES = (
     properties.CatchSettings,
     operators.CATCH_MOTION_OT_add_catcher,
@@ -32,9 +33,15 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
     mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
+    global _cli_handle
+    _cli_handle = bpy.utils.register_cli_command(cli.CLI_ID, cli.execute)   # blender -b -c catch_motion ...
 
 
 def unregister():
+    global _cli_handle
+    if _cli_handle is not None:
+        bpy.utils.unregister_cli_command(_cli_handle)
+        _cli_handle = None
     mocap.unregister()
     if hasattr(bpy.types.Scene, "catch_motion"):
         del bpy.types.Scene.catch_motion
