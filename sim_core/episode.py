@@ -32,7 +32,8 @@ SETTLE_SECONDS = 1.5       # standing settle before the first episode (cached pe
 FALL_PELVIS_HEIGHT = 0.6   # m
 HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as held
 HOLD_WITHIN = 0.3          # s after contact
-GRIP_FORCE = 150.0         # N, the grasp breaks if holding the ball needs more than this
+GRIP_DECELERATION = 2600.0  # m/s^2: the grasp breaks (the ball bounces out) if holding it needs more than
+                            # this (150 N on a tennis ball, 1.6 kN on a basketball held by the hands)
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 ARRIVED = 0.05             # m, palms this close to their interception targets have arrived
 FAILED_REWARD = -20000.0
@@ -113,6 +114,7 @@ class Episode:
         self.falls_on = np.zeros(self.model.ngeom, bool)   # geoms that mean a fall when on the floor
         self.falls_on[L.char_geoms] = True
         self.falls_on[[L.foot_geom["L"], L.foot_geom["R"]]] = False
+        self.grip_force = GRIP_DECELERATION * throw.ball.mass
         self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
 
     # ---- the loop ---------------------------------------------------------------------------------
@@ -186,7 +188,8 @@ class Episode:
                     self.enter(next_phase(self.phase), t)
                 kp, kd = self.hand_gains(self.phase)
                 for s in self.sides:
-                    command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd)
+                    normal = self.plan.normals[s] if self.phase != "ready" else None
+                    command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd, normal=normal)
             else:
                 kp, kd = self.hand_gains("catching")
                 pos, vel = self.give.target(t - self.contact_time)
@@ -242,7 +245,7 @@ class Episode:
         if self.grasped and not self.dropped:
             force = self.ball_force()
             self.peak_hand_force = max(self.peak_hand_force, force)
-            if force > GRIP_FORCE:
+            if force > self.grip_force:
                 self.release()
             else:
                 hand = self.layout.hand[next(iter(self.grasped))]
@@ -344,7 +347,7 @@ class Episode:
         if self.contact_time is None:
             return "missed", "the hands never touched the ball"
         if self.dropped:
-            return "missed", f"the ball slipped: holding it needed more than {GRIP_FORCE:.0f} N"
+            return "missed", f"the ball bounced out of the hand: holding it needed more than {self.grip_force:.0f} N"
         if self.held_at is None or self.held_at > self.contact_time + HOLD_WITHIN:
             return "missed", "the ball did not come to rest in the hand within 0.3 s"
         if self.data.time < self.contact_time + 0.5:

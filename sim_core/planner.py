@@ -36,7 +36,8 @@ BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
 MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
 EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
-TWO_HAND_GAP = 0.06   # m, each palm sits this far beside the ball centre when catching with both hands
+PALM_HALF_THICKNESS = 0.025   # m, the hand box's half thickness (rigs/catcher/catcher.xml)
+TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's surface so it cannot slip between
 STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
 
 
@@ -44,7 +45,7 @@ STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing po
 class Plan:
     """The plan of one catch. strategy "left" | "right" | "both"; interception_point (3,) m (ball centre
     at interception); interception_time s after release; interception_com (3,) m; hands: side -> palm
-    target (3,) m at interception; declined and reason."""
+    target (3,) m at interception; normals: side -> the way that palm faces (3,); declined and reason."""
 
     strategy: str
     interception_point: np.ndarray
@@ -53,6 +54,7 @@ class Plan:
     hands: dict
     declined: bool = False
     reason: str = ""
+    normals: dict | None = None
 
 
 def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
@@ -108,21 +110,39 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     energy[~ok] = np.inf
     i = int(np.argmin(energy))
     point = path[i]
-    return Plan(strategy, point, float(times[i]), standing_com, palm_targets(strategy, point, throw, times[i]))
+    return Plan(strategy, point, float(times[i]), standing_com, palm_targets(strategy, point, throw, times[i]),
+                normals=palm_normals(strategy, throw, times[i]))
 
 
-def palm_targets(strategy: str, point: np.ndarray, throw: ThrowSpec, t: float) -> dict:
-    """Palm positions (3,) m that put the hand(s) on the ball's path at ``point``. One hand: the palm at
-    the ball centre. Both hands: palms beside the ball, across its direction of flight."""
-    if strategy != "both":
-        return {sides_of(strategy)[0]: point.copy()}
+def palm_normals(strategy: str, throw: ThrowSpec, t: float) -> dict:
+    """Which way each palm should face (3,) at interception: one hand faces the oncoming ball; two hands
+    face each other across the ball's path."""
     v = throw.velocity_at(t)
+    toward_ball = -v / max(float(np.linalg.norm(v)), 1e-9)
+    if strategy != "both":
+        return {sides_of(strategy)[0]: toward_ball}
+    across = _across(v)
+    return {"L": -across, "R": across}
+
+
+def _across(v: np.ndarray) -> np.ndarray:
+    """Horizontal unit vector across the direction ``v`` (3,), pointing to the catcher's left (+X)."""
     across = np.cross(v, [0.0, 0.0, 1.0])
     n = np.linalg.norm(across)
     across = across / n if n > 1e-6 else np.array([1.0, 0.0, 0.0])
-    if across[0] < 0:
-        across = -across   # +X is the catcher's left
-    return {"L": point + TWO_HAND_GAP * across, "R": point - TWO_HAND_GAP * across}
+    return -across if across[0] < 0 else across
+
+
+def palm_targets(strategy: str, point: np.ndarray, throw: ThrowSpec, t: float) -> dict:
+    """Palm positions (3,) m that put the hand(s) on the ball's path at ``point``. One hand: the palm
+    just behind the ball, facing it. Both hands: palms either side of the ball, across its flight."""
+    if strategy != "both":
+        v = throw.velocity_at(t)
+        behind = (throw.ball.radius + PALM_HALF_THICKNESS) * v / max(float(np.linalg.norm(v)), 1e-9)
+        return {sides_of(strategy)[0]: point + behind}
+    across = _across(throw.velocity_at(t))
+    gap = throw.ball.radius + PALM_HALF_THICKNESS - TWO_HAND_SQUEEZE
+    return {"L": point + gap * across, "R": point - gap * across}
 
 
 # ---- phases -----------------------------------------------------------------------------------------

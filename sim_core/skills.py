@@ -40,12 +40,14 @@ def joint_of(hinge: str) -> str:
 
 @dataclass
 class HandTarget:
-    """Where one palm should be: pos (3,) m, vel (3,) m/s, and the virtual spring kp N/m, kd N s/m."""
+    """Where one palm should be: pos (3,) m, vel (3,) m/s, and the virtual spring kp N/m, kd N s/m;
+    normal (3,) unit vector the palm should face (None: any)."""
 
     pos: np.ndarray
     vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     kp: float = 300.0
     kd: float = 30.0
+    normal: np.ndarray | None = None
 
 
 @dataclass
@@ -92,7 +94,9 @@ class WholeBody:
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
             ("arm.R", layout.arm["R"]), ("waist", layout.waist),
             ("hips", np.concatenate([layout.hip["L"], layout.hip["R"]])),
-            ("legs", np.concatenate([layout.leg["L"], layout.leg["R"]])))}
+            ("legs", np.concatenate([layout.leg["L"], layout.leg["R"]])),
+            ("twist.L", np.setdiff1d(layout.arm["L"], self.arm_free["L"])),
+            ("twist.R", np.setdiff1d(layout.arm["R"], self.arm_free["R"])))}
 
     def weight_shares(self, data: mujoco.MjData) -> tuple[float, float]:
         """How the body's weight is shared between the legs (left, right), from where the COM lies
@@ -244,6 +248,16 @@ class WholeBody:
         tau[st_hip] += kin.axis[st_hip] @ (-t_pelvis - t_swing)
         return tau
 
+    def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
+        """Virtual torque (3,) N m on the hand turning its palm (the hand box's thin axis, either face)
+        toward ``normal`` (3,), realised through the arm's twist and wrist hinges as tau_j = w_j . T."""
+        body = self.layout.hand[side]
+        axis = data.xmat[body].reshape(3, 3)[:, 0]
+        if axis @ normal < 0:
+            axis = -axis
+        reach = self.gains["reach"]
+        return reach["palm_kp"] * np.cross(axis, normal) - reach["palm_kd"] * data.cvel[body, :3]
+
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
 
@@ -274,6 +288,8 @@ class WholeBody:
                 f *= reach["max_hand_force"] / norm
             lever = ctl.cross_rows(kin.axis, palm - kin.anchor)
             tau += (lever @ f) * (self.mask[f"arm.{side}"] + reach["waist_share"] * self.mask["waist"])
+            if hand.normal is not None:
+                tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.mask[f"twist.{side}"]
 
         self.servo.command(data, q_des, tau)
         return tau

@@ -1,0 +1,285 @@
+"""Offline training of the timing policy (thesis 5.3): actor-critic with TD(lambda) over training throws.
+
+``train(episodes=600, seed=S, out=PATH)`` learns a ``policy.Policy`` and writes it. Episodes are throws of
+the standard suite with suite seed ``S`` (indices 0, 1, 2, ...; throws the planner declines are skipped:
+they have no decision to learn from). Evaluate on other suite seeds (held-out throws).
+
+One episode: the catcher simulates the throw with a stochastic ``PolicySchedule`` (move on with
+probability sigmoid(h) at every 40 ms decision in the ready and reaching phases) and ends as soon as the
+terminal reward of thesis 5.3.3 is known (``Episode.stop_at_reward``): the hands arrived (palms within
+5 cm of their targets before the ball reached the interception point: R = 1000 - 200 d_com^2 - 800
+d_ball^2, m) or the ball got there first (R = -20000). Rewards are multiplied by ``reward_scale`` (1e-3)
+for the learner: a constant scale, which changes no preference between policies.
+
+Learning, for the decisions s_0 .. s_{K-1} of an episode (phase-specific weight rows):
+  delta_k = r_{k+1} + gamma V(s_{k+1}) - V(s_k)                        (thesis Eq. 5.1; V(terminal) = 0)
+  e_c <- gamma lambda e_c + phi(s_k);           critic += alpha_critic delta_k e_c
+  e_a <- gamma lambda e_a + (a_k - pi(s_k)) phi(s_k);  actor += alpha_actor delta_k e_a
+with r = 0 before the terminal reward unless shaping is switched on (``shaping="potential"``: the
+potential-based term gamma Phi(s') - Phi(s) with Phi = -potential_scale d_hand, which leaves the best
+policy unchanged; off by default). The updates are applied after each episode has run, in episode order,
+to a copy of the weights that the next batch of ``batch`` (2) episodes starts from; the batches are the
+same whether they run in 1 or 2 worker processes, so the same seed gives the same policy bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import __version__
+from .config import CatchConfig
+from .episode import Episode
+from .planner import plan
+from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
+from .result import PHASES
+from .throws import TIERS, suite_throw
+
+SHAPINGS = ("none", "potential")
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    """Learning parameters. alpha_actor, alpha_critic: step sizes; gamma: discount per decision; lam:
+    eligibility-trace decay; reward_scale: multiplies the thesis rewards; init_bias: the actor's initial
+    move-on preference (sigmoid(-2) = 12 % per 40 ms decision); shaping: "none" | "potential";
+    potential_scale: (scaled reward)/m of the shaping potential; tiers: suite tiers the throws cycle
+    through; batch: episodes run on the same weights; chart_every: every n-th episode is also run to its
+    end, for the phase chart (its learning data is the same as a shortened run's)."""
+
+    alpha_actor: float = 0.1
+    alpha_critic: float = 0.1
+    gamma: float = 1.0
+    lam: float = 0.9
+    reward_scale: float = 1e-3
+    init_bias: float = -2.0
+    shaping: str = "none"
+    potential_scale: float = 1.0
+    tiers: tuple = TIERS
+    batch: int = 2
+    chart_every: int = 20
+
+    def __post_init__(self):
+        if self.shaping not in SHAPINGS:
+            raise ValueError(f"shaping {self.shaping!r} must be one of {', '.join(SHAPINGS)}")
+        for name in ("alpha_actor", "alpha_critic", "reward_scale"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} {v!r} must be a positive number")
+        if not (0.0 < self.gamma <= 1.0 and 0.0 <= self.lam <= 1.0):
+            raise ValueError(f"gamma {self.gamma!r} must be in (0, 1] and lam {self.lam!r} in [0, 1]")
+        if self.batch < 1 or self.chart_every < 1:
+            raise ValueError("batch and chart_every must be at least 1")
+        bad = [t for t in self.tiers if t not in TIERS]
+        if bad or not self.tiers:
+            raise ValueError(f"tiers {list(self.tiers)!r} must be some of {', '.join(TIERS)}")
+
+
+@dataclass
+class TrainResult:
+    """What ``train`` returns: the policy, one dict per episode (``history``: n, index, tier, reward,
+    arrived, decisions, phase_time {phase: s}, outcome for fully run episodes else None) and a summary."""
+
+    policy: Policy
+    history: list = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+
+def training_throws(episodes: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig()) -> list[int]:
+    """Suite indices (of suite seed ``seed``) of the first ``episodes`` throws the planner does not decline."""
+    out, i = [], 0
+    while len(out) < episodes:
+        if i > 50 * episodes + 1000:
+            raise ValueError(f"the planner declines almost every throw of tiers {list(tiers)}: nothing to train on")
+        if not plan(suite_throw(seed, i, tiers).throw, config).declined:
+            out.append(i)
+        i += 1
+    return out
+
+
+def run_episode(job: tuple) -> dict:
+    """Simulate one training episode (a picklable job). ``job`` = (suite seed, suite index, tiers, actor
+    (2, F), rng seed (tuple of ints), full: run to the end). Returns the decision log (t (K,) s, phase
+    (K,) index into DECIDING, state (K, 4), moved (K,) bool), reward (thesis units), arrived, phase_time,
+    outcome (None unless full) and tier."""
+    suite_seed, index, tiers, actor, rng_seed, full = job
+    st = suite_throw(suite_seed, index, tiers)
+    policy = Policy(actor, np.zeros_like(actor), name="policy:training")
+    schedule = PolicySchedule(policy, np.random.default_rng(list(rng_seed)), record=True)
+    ep = Episode(st.throw, CatchConfig(), suite_seed * 100003 + index, schedule)
+    ep.stop_at_reward = not full
+    r = ep.run()
+    log = [d for d in schedule.log if decided_before_reward(ep, d[0])]
+    phase_time = Counter()
+    for p in r.phases:
+        phase_time[p["phase"]] += p["end"] - p["start"]
+    return {
+        "index": index, "tier": st.tier, "reward": ep.reward(), "arrived": ep.arrived is not None,
+        "t": np.array([d[0] for d in log]), "phase": np.array([d[1] for d in log], int),
+        "state": np.array([d[2] for d in log], float).reshape(-1, 4),
+        "moved": np.array([d[3] for d in log], bool),
+        "phase_time": {p: round(v, 4) for p, v in phase_time.items()},
+        "outcome": r.outcome if full else None,
+    }
+
+
+def decided_before_reward(ep: Episode, t: float) -> bool:
+    """Whether a decision at ``t`` s came before the episode's terminal reward was known (the decisions an
+    episode shortened by ``stop_at_reward`` makes too)."""
+    if ep.arrived is not None and t > ep.arrived[0]:
+        return False
+    if ep.contact_time is not None and t >= ep.contact_time:
+        return False
+    return t < ep.plan.interception_time
+
+
+def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainOptions) -> float:
+    """Actor-critic TD(lambda) over one episode's decisions, in place on ``actor`` and ``critic`` (2, F).
+    Returns the mean |delta| (scaled reward units)."""
+    k_max = len(episode["phase"])
+    if k_max == 0:
+        return 0.0
+    phis = [features(s) for s in episode["state"]]
+    phases, moved = episode["phase"], episode["moved"].astype(float)
+    e_c, e_a = np.zeros_like(critic), np.zeros_like(actor)
+    decay = opts.gamma * opts.lam
+    deltas = []
+    for k in range(k_max):
+        ph, phi = phases[k], phis[k]
+        v = critic[ph] @ phi
+        if k + 1 < k_max:
+            v_next, r = critic[phases[k + 1]] @ phis[k + 1], shaping(episode["state"], k, opts)
+        else:
+            v_next, r = 0.0, episode["reward"] * opts.reward_scale + shaping(episode["state"], k, opts)
+        delta = r + opts.gamma * v_next - v
+        e_c *= decay
+        e_c[ph] += phi
+        e_a *= decay
+        e_a[ph] += (moved[k] - sigmoid(float(actor[ph] @ phi))) * phi
+        critic += opts.alpha_critic * delta * e_c
+        actor += opts.alpha_actor * delta * e_a
+        deltas.append(abs(delta))
+    return float(np.mean(deltas))
+
+
+def shaping(states: np.ndarray, k: int, opts: TrainOptions) -> float:
+    """Shaping reward for the transition out of decision ``k`` (scaled units; 0 unless switched on):
+    gamma Phi(s_{k+1}) - Phi(s_k), Phi(s) = -potential_scale d_hand, Phi(terminal) = 0."""
+    if opts.shaping == "none":
+        return 0.0
+    phi_now = -opts.potential_scale * states[k][2]
+    phi_next = -opts.potential_scale * states[k + 1][2] if k + 1 < len(states) else 0.0
+    return opts.gamma * phi_next - phi_now
+
+
+class Trainer:
+    """Training in steps (one batch of episodes per ``step()``), so a UI can show progress and cancel.
+    ``jobs`` worker processes (at most the batch size are used). Call ``close()`` when done."""
+
+    def __init__(self, episodes: int = 600, seed: int = 0, options: TrainOptions = TrainOptions(), jobs: int = 1):
+        if not (isinstance(episodes, int) and episodes >= 1):
+            raise ValueError(f"episodes {episodes!r} must be a whole number of at least 1")
+        self.episodes, self.seed, self.options = episodes, int(seed), options
+        self.indices = training_throws(episodes, self.seed, options.tiers)
+        start = Policy.untrained(options.init_bias)
+        self.actor, self.critic = start.actor.copy(), start.critic.copy()
+        self.history: list[dict] = []
+        self.jobs = max(1, min(int(jobs), options.batch))
+        self.pool = ProcessPoolExecutor(self.jobs) if self.jobs > 1 else None
+        self.started = time.perf_counter()
+
+    @property
+    def done(self) -> int:
+        """Episodes finished so far."""
+        return len(self.history)
+
+    def step(self) -> list[dict]:
+        """Run and learn from the next batch of episodes; returns their history entries ([] when done)."""
+        n0 = self.done
+        if n0 >= self.episodes:
+            return []
+        o = self.options
+        actor = self.actor.copy()
+        jobs = [(self.seed, self.indices[n], tuple(o.tiers), actor, (self.seed, n, 1), n % o.chart_every == 0)
+                for n in range(n0, min(n0 + o.batch, self.episodes))]
+        results = list(self.pool.map(run_episode, jobs)) if self.pool else [run_episode(j) for j in jobs]
+        entries = []
+        for n, ep in enumerate(results, n0):
+            td = td_update(self.actor, self.critic, ep, o)
+            entry = {"n": n, "index": ep["index"], "tier": ep["tier"], "reward": ep["reward"],
+                     "arrived": ep["arrived"], "decisions": int(len(ep["phase"])), "td_error": round(td, 4),
+                     "phase_time": ep["phase_time"], "outcome": ep["outcome"]}
+            self.history.append(entry)
+            entries.append(entry)
+        return entries
+
+    def policy(self) -> Policy:
+        """The current weights as a Policy, with a description of the training (no timings: the same seed
+        gives the same file)."""
+        import mujoco
+        o = self.options
+        meta = {"format": "catch_motion.policy", "episodes_done": self.done, "episodes": self.episodes,
+                "seed": self.seed, "options": {**asdict(o), "tiers": list(o.tiers)},
+                "throws": f"standard suite, suite seed {self.seed}, indices {self.indices[0]}.."
+                          f"{self.indices[self.done - 1] if self.done else self.indices[0]}, declined skipped",
+                "decision_interval": DECISION_INTERVAL, "deciding_phases": list(DECIDING),
+                "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
+        return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained")
+
+    def close(self) -> None:
+        if self.pool:
+            self.pool.shutdown()
+            self.pool = None
+
+
+def summarise(history: list[dict], window: int = 100) -> dict:
+    """Mean reward and arrival rate of the first and last ``window`` episodes, and over all."""
+    def stats(es):
+        return {"mean_reward": round(float(np.mean([e["reward"] for e in es])), 2),
+                "arrival_rate": round(float(np.mean([e["arrived"] for e in es])), 4)} if es else {}
+    return {"first": stats(history[:window]), "last": stats(history[-window:]), "all": stats(history)}
+
+
+def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: int = 2,
+          options: TrainOptions = TrainOptions()) -> TrainResult:
+    """Train the timing policy on ``episodes`` training throws of suite seed ``seed`` and write it to ``out``
+    (a .npz path; None = do not write). ``progress(i, n, entry)`` is called after every episode.
+    ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
+    trainer = Trainer(episodes, seed, options, jobs)
+    try:
+        while trainer.done < episodes:
+            for entry in trainer.step():
+                if progress:
+                    progress(entry["n"] + 1, episodes, entry)
+    finally:
+        trainer.close()
+    wall = time.perf_counter() - trainer.started
+    policy = trainer.policy()
+    summary = {"episodes": episodes, "seed": seed, "jobs": trainer.jobs, "wall_seconds": round(wall, 2),
+               "options": {**asdict(options), "tiers": list(options.tiers)}, **summarise(trainer.history)}
+    if out is not None:
+        path = policy.save(out)
+        import hashlib
+        summary["out"] = str(path)
+        summary["sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    return TrainResult(policy, trainer.history, summary)
+
+
+def print_progress(i: int, n: int, entry: dict, _recent: list = []) -> None:   # noqa: B006 (running mean)
+    """A one-line progress bar on stderr with the mean reward of the last 20 episodes."""
+    if i == 1:
+        _recent.clear()
+    _recent.append(entry["reward"])
+    del _recent[:-20]
+    width = 30
+    done = int(width * i / n)
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} reward(last 20) {np.mean(_recent):9.1f}")
+    if i == n:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
