@@ -317,10 +317,15 @@ def _fcurves(action):
     return list(action.fcurves)
 
 
-def render_take(scene, armature, take, result, frames_dir: Path, video_path: Path, opts: RenderOptions) -> list[str]:
-    """Render one take (its scene must be the one baked): PNG frames or a video. Returns the files."""
+def stage_take(scene, armature, result, opts: RenderOptions | None) -> None:
+    """Floor, camera framing the catcher and the ball, render settings (defaults without --render)."""
+    opts = opts or RenderOptions()
     render.setup_stage(scene, armature, result, engine=opts.engine, resolution=opts.resolution,
                        samples=opts.samples)
+
+
+def render_take(scene, armature, take, result, frames_dir: Path, video_path: Path, opts: RenderOptions) -> list[str]:
+    """Render one take whose stage is set (``stage_take``): PNG frames or a video. Returns the files."""
     if opts.video:
         video_path.parent.mkdir(parents=True, exist_ok=True)
         return [render.render_video(scene, video_path, frame_step=opts.frame_step)]
@@ -512,6 +517,7 @@ def _make_take(job, result, layout: Layout, opts: BatchOptions, after_bake) -> d
     context = bpy.context
     context.scene.name = job.name
     armature, take = build_take(context, job, result, fps=opts.fps)
+    stage_take(context.scene, armature, result, opts.render)
     files = {"result": layout.rel(layout.npz(job.name))}
     if after_bake is not None:
         files.update(after_bake(job, result, context.scene, armature, take) or {})
@@ -547,6 +553,7 @@ def _write_single_file(jobs, records, layout: Layout, opts: BatchOptions) -> Non
         scene.name = job.name
         with _scene_context(scene) as context:
             armature, take = build_take(context, job, result, fps=opts.fps)
+            stage_take(scene, armature, result, opts.render)
             if opts.render:
                 files = rec.setdefault("files", {})
                 have = files.get("video") or files.get("frames")

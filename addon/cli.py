@@ -22,6 +22,7 @@ take; a failure is a simulation or baking error.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -56,10 +57,31 @@ def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
+_EMITTED: list = []
+
+
 def emit(obj: dict) -> None:
-    """The command's JSON object, one line, last on stdout."""
+    """Set the command's JSON object; ``main`` prints it as one line, last on stdout."""
+    _EMITTED.append(obj)
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr():
+    """Send everything written to file descriptor 1 (Blender's own render and save messages included) to
+    stderr while a command runs, so stdout holds only the final JSON line."""
     sys.stdout.flush()
-    print(json.dumps(obj, default=batch._jsonable), flush=True)
+    try:
+        saved = os.dup(1)
+    except OSError:
+        yield
+        return
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 # ---- argument types -------------------------------------------------------------------------------
@@ -250,6 +272,7 @@ def cmd_batch(a) -> int:
         jobs = batch.suite_jobs(a.seed, indices, tiers=tiers, strategy=a.strategy)
     opts = batch.BatchOptions(out=Path(a.out), fps=a.fps, render=_render_opts(a), single_file=a.single_file,
                               blend_name=a.blend_name, resume=a.resume, jobs=a.jobs, summary_name=a.summary)
+    batch.check_writable(opts.out)
     log(f"batch: {len(jobs)} takes into {opts.out} ({a.jobs} worker{'s' if a.jobs > 1 else ''}"
         f"{', rendering with ' + a.engine if a.render else ''})")
     report = batch.run_batch(jobs, opts)
@@ -363,11 +386,19 @@ def cmd_eval(argv) -> int:
     return _delegate(core_main, ["eval", *argv])
 
 
+def _core_has(command: str) -> bool:
+    """Whether ``python -m sim_core`` has ``command``."""
+    from ..sim_core.__main__ import parser as core_parser
+    for action in core_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return command in action.choices
+    return False
+
+
 def cmd_train(argv) -> int:
-    import importlib.util
-    if importlib.util.find_spec(__package__.rsplit(".", 1)[0] + ".sim_core.train") is None:
+    if not _core_has("train"):
         log("error: train is not available yet: this version of sim_core has no policy training")
-        emit({"error": "train is not available yet"})
+        print(json.dumps({"error": "train is not available yet"}), flush=True)
         return 2
     from ..sim_core.__main__ import main as core_main
     return _delegate(core_main, ["train", *argv])
@@ -385,7 +416,7 @@ def _delegate(fn, argv) -> int:
     except SystemExit as e:
         code = e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
         if code:
-            emit({"error": "bad arguments"})
+            print(json.dumps({"error": "bad arguments"}), flush=True)
         return code
 
 
@@ -457,7 +488,7 @@ def parser() -> argparse.ArgumentParser:
     _add_throw(g)
     _add_sim(g, seed_help="simulation seed (with --suite-seed, default: the suite's own)")
     g.add_argument("--out", default="out", help="output folder")
-    g.add_argument("--name", type=_check_name, default="", help="take name (default: 'take' or the suite name)")
+    g.add_argument("--name", type=_check_name, default=None, help="take name (default: 'take' or the suite name)")
     _add_render(g)
     g.set_defaults(run=cmd_generate)
 
@@ -482,7 +513,7 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--flight-time", type=_finite, default=1.0, help="s")
     s.add_argument("--release", nargs=3, type=_finite, default=[0.0, -6.0, 1.6], metavar=("X", "Y", "Z"))
     s.add_argument("--sideways", default="-2:2:17", help="MIN:MAX:COUNT arrival X, m")
-    s.add_argument("--height", default="0.5:2.3:10", help="MIN:MAX:COUNT arrival height, m")
+    s.add_argument("--height", default="0.3:2.3:11", help="MIN:MAX:COUNT arrival height, m")
     s.add_argument("--depth", type=_finite, default=0.0, help="arrival Y, m (0 = the frontal plane)")
     s.add_argument("--jobs", type=_positive_int, default=1)
     s.add_argument("--out", default="out", help="output folder")
@@ -515,6 +546,7 @@ def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in PASSTHROUGH:
         return PASSTHROUGH[argv[0]](argv[1:])
+    _EMITTED.clear()
     try:
         try:
             args = parser().parse_args(argv)
@@ -523,15 +555,19 @@ def main(argv=None) -> int:
         if not getattr(args, "command", None):
             raise UsageError("catch_motion: give a command: demo, generate, batch, sweep, eval, train, compare "
                              "or bench (--help lists them)")
-        return int(args.run(args))
+        with _stdout_to_stderr():
+            code = int(args.run(args))
     except (UsageError, ValueError) as e:
         msg = " ".join(str(e).split())
         log(f"error: {msg}")
-        emit({"error": msg})
-        return 2
+        _EMITTED.append({"error": msg})
+        code = 2
     except KeyboardInterrupt:
         log("interrupted")
-        return 130
+        code = 130
+    if _EMITTED:
+        print(json.dumps(_EMITTED[-1], default=batch._jsonable), flush=True)
+    return code
 
 
 def execute(argv) -> int:

@@ -96,9 +96,14 @@ def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy:
 
 # ---- the picture ----------------------------------------------------------------------------------
 
+def _linear(c: float) -> float:
+    """sRGB component -> linear (material colours are linear; the picture is sRGB)."""
+    return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+
 def _mat(name, colour):
     m = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    m.diffuse_color = (*colour, 1.0)
+    m.diffuse_color = (*(_linear(c) for c in colour), 1.0)
     return m
 
 
@@ -125,17 +130,23 @@ def _text(scene, body, x, z, size, *, align="LEFT", colour=(0.08, 0.08, 0.1), y=
     return obj
 
 
-def _stick_figure(scene, y=-0.03):
-    """The catcher's bones at rest as thin dark lines (x, z), in front of the cells."""
+def _stick_figure(scene, z_min: float, y=-0.03):
+    """The catcher's bones at rest as dark lines (x, z) in front of the cells, cut at ``z_min``."""
     curve = bpy.data.curves.new("Sweep Catcher", 'CURVE')
     curve.dimensions = '3D'
-    curve.bevel_depth = 0.012
+    curve.bevel_depth = 0.018
     for b in skeleton(load_model()):
+        h, t = np.asarray(b["head"], float), np.asarray(b["tail"], float)
+        if min(h[2], t[2]) < z_min:
+            if max(h[2], t[2]) <= z_min:
+                continue
+            lo, hi = (h, t) if h[2] < t[2] else (t, h)
+            lo = lo + (hi - lo) * (z_min - lo[2]) / (hi[2] - lo[2])
+            h, t = lo, hi
         spline = curve.splines.new('POLY')
         spline.points.add(1)
-        h, t = np.asarray(b["head"], float), np.asarray(b["tail"], float)
         spline.points.foreach_set("co", [h[0], y, h[2], 1.0, t[0], y, t[2], 1.0])
-    curve.materials.append(_mat("Sweep Catcher", (0.1, 0.1, 0.12)))
+    curve.materials.append(_mat("Sweep Catcher", (0.2, 0.2, 0.22)))
     obj = bpy.data.objects.new("Sweep Catcher", curve)
     scene.collection.objects.link(obj)
     return obj
@@ -162,7 +173,7 @@ def draw_map(sweep: SweepResult, out_png, *, width: int = 1400) -> str:
                 _text(scene, LETTER[c["strategy"]], x, z, 0.45 * cell, align="CENTER", colour=(0.2, 0.1, 0.0))
     _quad(scene, "Sweep Floor", x0 - 0.3, -0.006, x1 + 0.3, 0.006, (0.3, 0.3, 0.3), y=-0.01) if z0 <= 0 <= z1 \
         else None
-    _stick_figure(scene)
+    _stick_figure(scene, z0)
 
     span_x, span_z = x1 - x0, z1 - z0
     fs = 0.045 * max(span_x, span_z * 1.6)            # font size for labels (m)
@@ -175,9 +186,10 @@ def draw_map(sweep: SweepResult, out_png, *, width: int = 1400) -> str:
     hz = _text(scene, "arrival height, m", x0 - 2.4 * fs, (z0 + z1) / 2, 0.85 * fs, align="CENTER")
     hz.rotation_euler = (np.pi / 2, -np.pi / 2, 0.0)
     rx, ry, rz = sweep.release
-    _text(scene, f"Catchability: flight time {sweep.flight_time:.2f} s, released at "
-                 f"({rx:.1f}, {ry:.1f}, {rz:.1f}) m, arrival in the catcher's frontal plane",
-          x0, z1 + 1.0 * fs, 1.0 * fs)
+    _text(scene, f"Catchability map, flight time {sweep.flight_time:.2f} s", x0, z1 + 1.9 * fs, 1.1 * fs)
+    _text(scene, f"released at ({rx:.1f}, {ry:.1f}, {rz:.1f}) m; one simulated throw per cell, arriving in "
+                 f"the catcher's frontal plane; lines: the catcher at rest",
+          x0, z1 + 0.75 * fs, 0.65 * fs)
 
     lx = x1 + 0.8 * fs                                 # legend to the right
     counts = sweep.counts()
@@ -192,7 +204,7 @@ def draw_map(sweep: SweepResult, out_png, *, width: int = 1400) -> str:
     _text(scene, "planned for a miss or fall", lx, ly - 1.0 * fs, 0.6 * fs)
 
     left, right = x0 - 3.2 * fs, lx + 13.5 * fs
-    bottom, top = z0 - 2.4 * fs, z1 + 2.0 * fs
+    bottom, top = z0 - 2.4 * fs, z1 + 3.0 * fs
     aspect = (right - left) / (top - bottom)
     cam = bpy.data.objects.new("Sweep Camera", bpy.data.cameras.new("Sweep Camera"))
     scene.collection.objects.link(cam)
