@@ -272,13 +272,43 @@ def _aim_target(job: TakeJob, result) -> tuple:
     return tuple(job.throw.position(t if np.isfinite(t) else 1.0))
 
 
-def build_take(context, job: TakeJob, result, *, fps: int, take_name: str | None = None):
-    """In ``context.scene``: the catcher with its thrower/target aimed as ``job``, the panel settings of
-    the job, and ``result`` baked. Returns (armature, bake.Take)."""
+class CatcherTemplate:
+    """A file holding just the bundled catcher (built once with ``add_catcher``), reopened for every take:
+    building the mannequin costs about 0.3 s, reopening the file a few milliseconds."""
+
+    def __init__(self, folder: Path):
+        self.path = Path(folder) / ".catch_motion_catcher_template.blend"
+        self.ready = False
+
+    def open(self, context) -> "scene_setup.CatcherObjects":
+        """A file with only the catcher, its thrower and target; returns them (the armature is active)."""
+        if self.ready:
+            bpy.ops.wm.open_mainfile(filepath=str(self.path), load_ui=False)
+            context = bpy.context
+            settings = context.scene.catch_motion
+            arm = context.view_layer.objects.active
+            return scene_setup.CatcherObjects(arm, bpy.data.objects[f"{arm.name} Mannequin"], settings.thrower,
+                                              settings.target)
+        fresh_file()
+        objs = scene_setup.add_catcher(bpy.context, location=(0.0, 0.0, 0.0))
+        self.path.unlink(missing_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=str(self.path), copy=True, check_existing=False)
+        self.ready = True
+        return objs
+
+    def remove(self) -> None:
+        self.path.unlink(missing_ok=True)
+
+
+def build_take(context, job: TakeJob, result, *, fps: int, take_name: str | None = None, objs=None):
+    """In ``context.scene``: the catcher (``objs``, or a new one from ``add_catcher``) with its
+    thrower/target aimed as ``job``, the panel settings of the job, and ``result`` baked.
+    Returns (armature, bake.Take)."""
     scene = context.scene
     scene.render.fps, scene.render.fps_base = int(fps), 1.0
     scene.frame_start = 1
-    objs = scene_setup.add_catcher(context, location=(0.0, 0.0, 0.0))
+    if objs is None:
+        objs = scene_setup.add_catcher(context, location=(0.0, 0.0, 0.0))
     objs.thrower.location = job.throw.release
     objs.target.location = _aim_target(job, result)
     settings = scene.catch_motion
@@ -478,23 +508,12 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions, *, after_bake=None) -> Ba
     for j in todo:                                   # a redone take is unfinished until its JSON is back
         layout.json(j.name).unlink(missing_ok=True)
 
-    failed = 0
-    for k, (job, result, error) in enumerate(simulate_all(todo, npz, fps=opts.fps, workers=opts.jobs), 1):
-        record = {"name": job.name, "seed": job.seed, **job.info, "throw": job.throw.to_dict(),
-                  "strategy_requested": job.strategy, "settings": settings_of(job, opts)}
-        if error is None:
-            try:
-                record.update(_make_take(job, result, layout, opts, after_bake))
-                record["status"] = "ok"
-            except Exception as e:  # noqa: BLE001
-                error = f"{type(e).__name__}: {e}".splitlines()[0]
-        if error is not None:
-            failed += 1
-            record.update(status="failed", error=error)
-        write_json(layout.json(job.name), record)
-        records[job.name] = record
-        what = record.get("outcome", "FAILED: " + str(record.get("error")))
-        log(f"[{k}/{len(todo)}] {job.name}: {what}")
+    template = CatcherTemplate(layout.takes)
+    try:
+        _run_todo(todo, npz, layout, opts, after_bake, template, records)
+    finally:
+        template.remove()
+    failed = sum(records[j.name].get("status") != "ok" for j in todo)
 
     if opts.single_file:
         _write_single_file(jobs, records, layout, opts)
@@ -511,12 +530,30 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions, *, after_bake=None) -> Ba
     return report
 
 
-def _make_take(job, result, layout: Layout, opts: BatchOptions, after_bake) -> dict:
-    """Bake (and render) one take in a fresh file; returns its JSON fields."""
-    fresh_file()
+def _run_todo(todo, npz, layout, opts, after_bake, template, records) -> None:
+    for k, (job, result, error) in enumerate(simulate_all(todo, npz, fps=opts.fps, workers=opts.jobs), 1):
+        record = {"name": job.name, "seed": job.seed, **job.info, "throw": job.throw.to_dict(),
+                  "strategy_requested": job.strategy, "settings": settings_of(job, opts)}
+        if error is None:
+            try:
+                record.update(_make_take(job, result, layout, opts, after_bake, template))
+                record["status"] = "ok"
+            except Exception as e:  # noqa: BLE001
+                error = f"{type(e).__name__}: {e}".splitlines()[0]
+        if error is not None:
+            record.update(status="failed", error=error)
+        write_json(layout.json(job.name), record)
+        records[job.name] = record
+        what = record.get("outcome", "FAILED: " + str(record.get("error")))
+        log(f"[{k}/{len(todo)}] {job.name}: {what}")
+
+
+def _make_take(job, result, layout: Layout, opts: BatchOptions, after_bake, template: CatcherTemplate) -> dict:
+    """Bake (and render) one take in a file of its own; returns its JSON fields."""
+    objs = template.open(bpy.context)
     context = bpy.context
     context.scene.name = job.name
-    armature, take = build_take(context, job, result, fps=opts.fps)
+    armature, take = build_take(context, job, result, fps=opts.fps, objs=objs)
     stage_take(context.scene, armature, result, opts.render)
     files = {"result": layout.rel(layout.npz(job.name))}
     if after_bake is not None:

@@ -441,15 +441,27 @@ def time_generate(repeat: int = 3) -> dict:
             "take_seconds": round(frames / 30.0, 3), "take_outcome": info["outcome"]}
 
 
+def _cpu_seconds() -> float:
+    import resource
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
-    """Takes per minute of ``batch --count N`` (no rendering) with each number of workers."""
+    """Takes per minute of ``batch --count N`` (no rendering) with each number of workers. Also the CPU
+    seconds used (this process and its workers) and the load average, since a busy machine skews the
+    wall-clock figures."""
     out = {"count": count, "cpus": os.cpu_count(), "render": False}
+    if hasattr(os, "getloadavg"):
+        out["load_average_before"] = round(os.getloadavg()[0], 2)
     for jobs in jobs_list:
         tmp = Path(tempfile.mkdtemp(prefix="catch_bench_"))
         try:
             opts = batch.BatchOptions(out=tmp, fps=fps, jobs=jobs)
+            cpu0 = _cpu_seconds()
             report = batch.run_batch(batch.suite_jobs(0, range(count)), opts)
             out[f"jobs{jobs}_seconds"] = round(report.seconds, 3)
+            out[f"jobs{jobs}_cpu_seconds"] = round(_cpu_seconds() - cpu0, 3)
             out[f"jobs{jobs}_takes_per_minute"] = round(60.0 * count / report.seconds, 1)
             out[f"jobs{jobs}_failed"] = report.failed
         finally:
