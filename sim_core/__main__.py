@@ -1,4 +1,4 @@
-"""``python -m sim_core catch | eval | stand | bench ... [--json]``.
+"""``python -m sim_core catch | eval | stand | walk | bench ... [--json]``.
 
 Each command prints one JSON object on one line as the last line of stdout (progress goes to stderr).
 Exit codes: 0 success, 1 the command ran but its result is a failure (for example an error in a file),
@@ -20,6 +20,7 @@ from .episode import Episode, simulate, standing_state
 from .evaluate import evaluate, print_progress
 from .model import BallSpec
 from .throws import TIERS, ThrowError, ThrowSpec, suite_throw
+from .walking import evaluate_walks, push_survey, walk_to
 
 
 def _vec3(text: list[str]) -> list[float]:
@@ -87,21 +88,31 @@ def cmd_eval(a) -> tuple[dict, int]:
 
 
 def cmd_stand(a) -> tuple[dict, int]:
-    """Stand still for --seconds from the settled pose; report drift and whether the character fell."""
-    throw = ThrowSpec((0.0, -40.0, 0.1), (0.0, 0.0, 0.0))      # a ball lying far away: nothing to catch
-    ep = Episode(throw, CatchConfig(max_time=a.seconds, hold=0.5), seed=a.seed)
-    start = ep.data.subtree_com[ep.layout.pelvis][:2].copy()
-    feet0 = {s: ep.data.xpos[ep.layout.foot[s]].copy() for s in ("L", "R")}
-    ep.sides = ()
-    ep.finished = lambda t: t >= a.seconds
-    r = ep.run()
-    end = ep.data.subtree_com[ep.layout.pelvis][:2]
-    slip = np.mean([np.linalg.norm((ep.data.xpos[ep.layout.foot[s]] - feet0[s])[:2]) for s in ("L", "R")])
-    return {"fell": ep.fell_at is not None, "reason": ep.fall_reason, "seconds": a.seconds,
-            "position_error": round(float(np.linalg.norm(end - start)), 4), "heading_error_deg": 0.0,
-            "time_to_arrive": None, "mean_stance_slip": round(float(slip), 5),
-            "max_external_force": r.diagnostics["max_external_force"],
-            "max_torque_fraction": r.diagnostics["max_torque_fraction"]}, 0
+    """Stand for --seconds, optionally pushed at the torso; or survey the largest pushes survived."""
+    if a.survey:
+        return {"largest_push_survived_n": push_survey(duration=a.duration), "duration": a.duration}, 0
+    push = None
+    if a.push is not None:
+        if not a.duration > 0:
+            raise ValueError("--duration must be above 0 s")
+        push = (np.array([a.push[0], a.push[1], 0.0]), 0.5, a.duration)
+    r = walk_to(None, push=push, max_time=a.seconds)
+    return {"outcome": r.outcome, **r.diagnostics}, 0
+
+
+def cmd_walk(a) -> tuple[dict, int]:
+    """Walk to --to X Y (optionally ending at --heading), or evaluate --random N targets."""
+    if a.random:
+        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading)
+        if not a.episodes:
+            out.pop("episodes")
+        return out, 0
+    if a.to is None:
+        raise ValueError("give --to X Y (metres), or --random N")
+    r = walk_to(a.to, a.heading)
+    if a.out:
+        r.save(a.out)
+    return {"outcome": r.outcome, **r.diagnostics}, 0
 
 
 def cmd_bench(a) -> tuple[dict, int]:
@@ -161,16 +172,28 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     e.set_defaults(run=cmd_eval)
 
-    s = sub.add_parser("stand", help="stand still and report balance")
+    s = sub.add_parser("stand", help="stand still (optionally pushed) and report balance")
     s.add_argument("--seconds", type=float, default=10.0)
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--push", nargs=2, type=float, metavar=("FX", "FY"), help="push at the torso, N, at 0.5 s")
+    s.add_argument("--duration", type=float, default=0.2, help="push duration, s")
+    s.add_argument("--survey", action="store_true", help="largest push survived in four directions")
     s.set_defaults(run=cmd_stand)
+
+    w = sub.add_parser("walk", help="walk to a point and stand")
+    w.add_argument("--to", nargs=2, type=float, metavar=("X", "Y"), help="COM target, m")
+    w.add_argument("--heading", type=float, help="facing at the end, degrees (0 faces -Y)")
+    w.add_argument("--random", type=int, help="evaluate N random targets 0.5-2.5 m away instead")
+    w.add_argument("--with-heading", action="store_true", help="with --random: ask for random headings too")
+    w.add_argument("--episodes", action="store_true", help="with --random: list every walk")
+    w.add_argument("--seed", type=int, default=0)
+    w.add_argument("--out", help="save the walk as .npz")
+    w.set_defaults(run=cmd_walk)
 
     b = sub.add_parser("bench", help="step cost and catch speed")
     b.add_argument("--repeat", type=int, default=5)
     b.set_defaults(run=cmd_bench)
 
-    for q in (c, e, s, b):
+    for q in (c, e, s, w, b):
         q.add_argument("--json", action="store_true", help="print the result as one JSON line (always done)")
     return p
 

@@ -31,10 +31,14 @@ class Gait:
     """Gait parameters (rigs/catcher/gains.toml [walk]).
 
     step_time s, step_height m, stance_width m (between the feet), speed m/s (largest walking speed),
-    speed_gain 1/s (desired speed per metre to go), placement_gain (scales the inverted-pendulum step),
-    velocity_lead s (how far the landing point leads the desired velocity), com_kd N s/m (stance COM
+    speed_gain 1/s (desired speed per metre to go), placement_gain and lateral_gain (scale the
+    inverted-pendulum step forward and sideways),
+    velocity_lead s (how far the landing point leads the desired velocity), swing_lead (how far ahead
+    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), com_kd N s/m (stance COM
     velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
-    the stance foot's grip on the floor limits), arrive m
+    the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
+    stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
+    balance_margin m (a step is taken when the capture point leaves the feet by more than this)
     (closer than this the walk ends), turn_rate rad/s.
     """
 
@@ -44,13 +48,18 @@ class Gait:
     speed: float = 0.7
     speed_gain: float = 1.2
     placement_gain: float = 1.0
+    lateral_gain: float = 1.4
     velocity_lead: float = 0.12
+    swing_lead: float = 0.1
     com_kd: float = 150.0
     com_kp: float = 1500.0
     pelvis_kp: float = 500.0
     pelvis_kd: float = 50.0
     yaw_scale: float = 0.2
     arrive: float = 0.06
+    stop_radius: float = 0.15
+    stop_speed: float = 0.3
+    balance_margin: float = 0.06
     turn_rate: float = 1.5
 
 
@@ -111,6 +120,7 @@ class Stepper:
         self.t0 = 0.0
         self.phi = 0.0
         self.lift_off = None
+        self.planned = None
         self.steps = 0
         L = layout
         self.hinge = {s: {k: L.index(h) for k, h in (("hip_x", f"hip.{s}_x"), ("hip_y", f"hip.{s}_y"),
@@ -126,6 +136,7 @@ class Stepper:
         """Begin single stance on ``stance``; the other foot lifts off from ``foot_pos`` (3,) m."""
         self.state, self.t0, self.phi = stance, t, 0.0
         self.lift_off = foot_pos.copy()
+        self.planned = None
         self.steps += 1
 
     def update(self, t: float, swing_down: bool) -> bool:
@@ -133,7 +144,7 @@ class Stepper:
         if self.state == "double":
             return False
         self.phi = (t - self.t0) / self.gait.step_time
-        return self.phi >= 1.0 or (self.phi > 0.55 and swing_down)
+        return self.phi >= 1.0 or (self.phi > 0.8 and swing_down)
 
     def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,
                 swing: str) -> np.ndarray:
@@ -146,7 +157,7 @@ class Stepper:
         vd = frame.T @ v_des
         h = max(com[2], 0.5)
         step = np.array([inverted_pendulum_step(v[0], h), inverted_pendulum_step(v[1], h)])
-        step = g.placement_gain * step + g.velocity_lead * vd
+        step = np.array([g.placement_gain, g.lateral_gain]) * step + g.velocity_lead * vd
         step[1] += (0.5 if swing == "L" else -0.5) * g.stance_width
         step = np.clip(step, [-0.45, -0.5], [0.55, 0.5])
         if swing == "L":
@@ -160,7 +171,7 @@ class Stepper:
         """Ankle position (3,) m along the swing path at the current phase."""
         mid = 0.5 * (self.lift_off + landing)
         mid[2] = self.gait.step_height
-        s = min(max(self.phi, 0.0), 1.0)
+        s = min(max(self.phi + self.gait.swing_lead, 0.0), 1.0)
         p = catmull_rom(np.array([*self.lift_off[:2], 0.0]), mid, landing, s)
         p[2] = max(p[2], 0.0) + ANKLE_HEIGHT
         return p

@@ -24,6 +24,7 @@ from .model import RIGS, SIDES, Layout
 GAINS_TOML = RIGS / "catcher" / "gains.toml"
 SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
 SOLE_HALF_WIDTH = 0.035   # m, and across it
+FREEZE_LANDING = 0.7      # part of the swing after which its landing point no longer moves
 
 
 @functools.lru_cache(maxsize=4)
@@ -135,10 +136,14 @@ class WholeBody:
         yaw_err = (self.target_yaw - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
         to_go = np.zeros(2) if command.walk_to is None else np.asarray(command.walk_to, float) - kin.com[:2]
         speed = float(np.linalg.norm(kin.com_vel[:2]))
-        far = gait.arrive if st.state == "double" else 0.5 * gait.arrive
-        need_walk = float(np.linalg.norm(to_go)) > far or abs(yaw_err) > math.radians(8)
+        turning = abs(yaw_err) > math.radians(8)
+        if st.state == "double":    # a target the COM can reach by leaning over the feet needs no step
+            need_walk = turning or (command.walk_to is not None and float(np.linalg.norm(to_go)) > gait.arrive
+                                    and not self.inside_feet(data, command.walk_to, margin=-0.04))
+        else:
+            need_walk = turning or float(np.linalg.norm(to_go)) > gait.stop_radius
         capture = kin.com[:2] + kin.com_vel[:2] * math.sqrt(max(kin.com[2], 0.5) / 9.81)
-        need_balance = not self.inside_feet(data, capture, margin=0.03)
+        need_balance = not self.inside_feet(data, capture, margin=gait.balance_margin)
         v_des = to_go * gait.speed_gain
         n = float(np.linalg.norm(v_des))
         if n > gait.speed:
@@ -153,7 +158,7 @@ class WholeBody:
             return walking
         swing = st.swing
         if st.update(t, self.foot_down(data, swing)):
-            if need_walk or need_balance or speed > 0.25:
+            if need_walk or need_balance or speed > gait.stop_speed:
                 st.start(t, swing, data.xpos[self.layout.foot[st.state]])
             else:
                 st.state = "double"
@@ -189,7 +194,10 @@ class WholeBody:
         kin, L, stand = self.kin, self.layout, self.gains["stand"]
         if command.com is None:
             mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
-            target = np.array([mid[0], mid[1], self.standing_com_height or kin.com[2]])
+            goal = mid[:2]
+            if command.walk_to is not None and self.inside_feet(data, command.walk_to, margin=-0.04):
+                goal = np.asarray(command.walk_to, float)       # lean the COM over to the walk's target
+            target = np.array([goal[0], goal[1], self.standing_com_height or kin.com[2]])
         else:
             target = np.asarray(command.com, float)
         kp = stand["com_kp"] if command.com_kp is None else command.com_kp
@@ -213,7 +221,9 @@ class WholeBody:
         stance, swing = st.state, st.swing
         h_st, h_sw = st.hinge[stance], st.hinge[swing]
         # swing leg: where to land, where the ankle is on its path, angles by IK
-        landing = st.landing(kin.com, kin.com_vel, walking["v"], walking["yaw"], swing)
+        if st.phi < FREEZE_LANDING or st.planned is None:   # late in the swing the landing point is kept,
+            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], walking["yaw"], swing)  # so the foot
+        landing = st.planned                                                                    # sets down still
         ankle = st.swing_target(landing)
         R = data.xmat[L.pelvis].reshape(3, 3)
         hip = data.xpos[self.thighs[SIDES.index(swing)]]

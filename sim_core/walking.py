@@ -23,16 +23,20 @@ from .skills import Command, WholeBody, load_gains
 ARRIVED = 0.10     # m, within this of the target and standing still counts as arrived
 
 
-def walk_to(target, heading_deg: float | None = None, *, max_time: float = 8.0, fps: float = 30.0,
+def walk_to(target, heading_deg: float | None = None, *, max_time: float = 12.0, fps: float = 30.0,
             gains: dict | None = None, push=None) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
+    ``target`` None: stand where the settled pose stands, for ``max_time`` s.
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
     """
-    target = np.asarray(target, float)
+    standing = target is None
+    target = np.asarray([0.0, -0.08] if standing else target, float)
     if target.shape != (2,) or not np.all(np.isfinite(target)):
         raise ValueError(f"walk target {target} must be 2 finite numbers (x, y) m")
+    if np.linalg.norm(target) > 20.0:
+        raise ValueError(f"walk target {target.tolist()} m is more than 20 m away")
     ball = BallSpec()
     gains = gains or load_gains()
     model = load_model(ball)
@@ -45,7 +49,7 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 8.0, 
     body.standing_com_height = height
     mujoco.mj_forward(model, data)
     heading = None if heading_deg is None else math.radians(heading_deg)
-    command = Command(walk_to=target, heading=heading)
+    command = Command(walk_to=None if standing else target, heading=heading)
     torso = L.model_body("torso")
     frames, slips, external, torque = [], [], 0.0, 0.0
     planted = {}
@@ -75,7 +79,7 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 8.0, 
             elif not (close and still):
                 arrived_at = None
         mujoco.mj_step2(model, data)
-        if fell or (arrived_at is not None and data.time > arrived_at + 1.0):
+        if fell or (not standing and arrived_at is not None and data.time > arrived_at + 1.0):
             break
     com = data.subtree_com[L.pelvis]
     yaw_err = 0.0 if heading is None else math.degrees(
@@ -90,7 +94,7 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 8.0, 
         "push_force": None if push is None else float(np.linalg.norm(push[0])),
         "sim_seconds": round(float(data.time), 4), "wall_seconds": round(time.perf_counter() - wall, 4),
     }
-    outcome = "fell" if fell else "arrived" if arrived_at is not None else "not arrived"
+    outcome = "fell" if fell else "stood" if standing else "arrived" if arrived_at is not None else "not arrived"
     return EpisodeResult(
         fps=fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat, rest_pos=rest_pos,
         rest_quat=rest_quat, ball_pos=np.tile(data.qpos[L.ball_qpos:L.ball_qpos + 3], (len(times), 1)),
@@ -108,10 +112,11 @@ def _external(data, L, pushed_body) -> float:
 
 
 def _track_slip(body, data, L, planted: dict, slips: list) -> None:
-    """During single stance, how far the stance foot's sole moves from where that stance began (m)."""
+    """During single stance, how far the stance foot's sole moves from where it first touched the floor (m)."""
     state = body.stepper.state
-    if state not in SIDES:
-        planted.clear()
+    if state not in SIDES or not body.foot_down(data, state):
+        if state not in SIDES:
+            planted.clear()
         return
     foot = data.geom_xpos[L.foot_geom[state]][:2].copy()
     key = (state, body.stepper.steps)
@@ -151,3 +156,20 @@ def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: b
             "max_external_force": max(r["max_external_force"] for r in rows),
             "max_torque_fraction": max(r["max_torque_fraction"] for r in rows),
             "episodes": rows}
+
+
+def push_survey(forces=range(50, 501, 25), duration: float = 0.2, gains: dict | None = None) -> dict:
+    """The largest push (N, for ``duration`` s at the torso) survived from the front, back, left and right
+    while standing: forces are tried in increasing order until the first fall."""
+    directions = {"front": (0.0, 1.0), "back": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
+    out = {}
+    for name, (dx, dy) in directions.items():      # "front": pushed from the front, toward +Y (backward)
+        survived = 0
+        for f in forces:
+            d = walk_to(None, push=(np.array([dx * f, dy * f, 0.0]), 0.5, duration), max_time=4.0,
+                        gains=gains).diagnostics
+            if d["fell"]:
+                break
+            survived = f
+        out[name] = survived
+    return out

@@ -7,6 +7,7 @@ for tuning; tests and docs use others.
 
     .venv/bin/python tools/tune.py --param phase_scale.hand_scale=1:6 --param reach.waist_share=0:0.5 \\
         --tier reach --trials 20 --n 30 --seed 1000 [--write]
+    .venv/bin/python tools/tune.py --objective walk --param walk.step_time=0.3:0.5 ... --n 8 --seed 1000
 
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
@@ -27,6 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from sim_core.evaluate import evaluate  # noqa: E402
+from sim_core.walking import evaluate_walks  # noqa: E402
 from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
 from sim_core.throws import TIERS  # noqa: E402
 
@@ -59,7 +61,16 @@ def with_values(gains: dict, values: dict) -> dict:
 
 
 def score(summary: dict) -> tuple[float, float]:
+    """Higher is better: (success minus twice the falls, a tie-breaker)."""
+    if "success_rate" in summary:      # walks
+        return summary["success_rate"] - 2.0 * summary["fall_rate"], -summary["mean_position_error"]
     return summary["catch_rate"] - 2.0 * summary["fall_rate"], summary["mean_reward"] or -1e9
+
+
+def run_trial(objective: str, a, tiers, gains: dict) -> dict:
+    if objective == "walk":
+        return evaluate_walks(a.n, a.seed, gains=gains)
+    return evaluate(a.n, a.seed, tiers, gains=gains, jobs=a.jobs)
 
 
 def write_values(path: Path, values: dict) -> None:
@@ -82,6 +93,8 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--objective", choices=("catch", "walk"), default="catch",
+                   help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
@@ -98,20 +111,19 @@ def main(argv=None) -> int:
     trials = [current] + [{(s, k): draw(rng, lo, hi) for s, k, lo, hi in params} for _ in range(a.trials)]
     best = None
     for i, values in enumerate(trials):
-        summary = evaluate(a.n, a.seed, tiers, gains=with_values(base, values), jobs=a.jobs)
+        summary = run_trial(a.objective, a, tiers, with_values(base, values))
         sc = score(summary)
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
-        print(f"trial {i:3d} {'(current)' if i == 0 else '':9} catch {summary['catch_rate']:.3f} "
-              f"fall {summary['fall_rate']:.3f} reward {summary['mean_reward'] or 0:9.1f}  {label}",
-              file=sys.stderr)
+        rate = summary.get("catch_rate", summary.get("success_rate"))
+        print(f"trial {i:3d} {'(current)' if i == 0 else '':9} success {rate:.3f} fall {summary['fall_rate']:.3f} "
+              f"tie {sc[1]:9.3f}  {label}", file=sys.stderr, flush=True)
         if best is None or sc > best[0]:
             best = (sc, values, summary)
     sc, values, summary = best
     if a.write:
         write_values(GAINS_TOML, values)
-    print(json.dumps({"best": {f"{s}.{k}": v for (s, k), v in values.items()},
-                      "catch_rate": summary["catch_rate"], "fall_rate": summary["fall_rate"],
-                      "mean_reward": summary["mean_reward"], "written": a.write}))
+    print(json.dumps({"best": {f"{s}.{k}": v for (s, k), v in values.items()}, "score": list(sc),
+                      "fall_rate": summary["fall_rate"], "written": a.write}))
     return 0
 
 
