@@ -253,6 +253,8 @@ def render_frames(scene, frames, directory, *, prefix: str = "frame_", caption=N
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     r = scene.render
+    if hasattr(r.image_settings, "media_type"):
+        r.image_settings.media_type = 'IMAGE'
     r.image_settings.file_format = 'PNG'
     r.image_settings.color_mode = 'RGB'
     paths = []
@@ -270,6 +272,8 @@ def render_frames(scene, frames, directory, *, prefix: str = "frame_", caption=N
 def render_video(scene, path, *, frame_step: int = 1) -> str:
     """Render the scene's frame range as an MPEG-4 (H.264) video at ``path``; returns the path."""
     r = scene.render
+    if hasattr(r.image_settings, "media_type"):          # Blender 5.0+: video is a media type of its own
+        r.image_settings.media_type = 'VIDEO'
     r.image_settings.file_format = 'FFMPEG'
     r.ffmpeg.format = 'MPEG4'
     r.ffmpeg.codec = 'H264'

@@ -224,6 +224,8 @@ def draw_map(sweep: SweepResult, out_png, *, width: int = 1400) -> str:
     world = scene.world or bpy.data.worlds.new("Sweep World")
     scene.world = world
     world.color = (1.0, 1.0, 1.0)
+    if hasattr(r.image_settings, "media_type"):
+        r.image_settings.media_type = 'IMAGE'
     r.image_settings.file_format = 'PNG'
     r.image_settings.color_mode = 'RGB'
     r.filepath = str(out_png)
