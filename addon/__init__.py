@@ -10,13 +10,15 @@ Modules:
 - ``operators`` / ``panel``: thin UI layers over the plain functions above (the command-line entry reuses
   those functions directly).
 - ``mocap``: reference mocap import and comparison; its own register() adds a sub-panel under "Catch".
+- ``retarget``: bakes the catch onto a foreign rig (presets, mapping editor, retargeting); "Retarget"
+  sub-panel.
 """
 
 from __future__ import annotations
 
 import bpy
 
-from . import cli, mocap, operators, panel, properties
+from . import cli, mocap, operators, panel, properties, retarget
 
 _cli_handle = None
 _CLASSES = (
@@ -33,6 +35,7 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
     mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
+    retarget.register()
     global _cli_handle
     _cli_handle = bpy.utils.register_cli_command(cli.CLI_ID, cli.execute)   # blender -b -c catch_motion ...
 
@@ -42,6 +45,7 @@ def unregister():
     if _cli_handle is not None:
         bpy.utils.unregister_cli_command(_cli_handle)
         _cli_handle = None
+    retarget.unregister()
     mocap.unregister()
     if hasattr(bpy.types.Scene, "catch_motion"):
         del bpy.types.Scene.catch_motion

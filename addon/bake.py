@@ -158,20 +158,25 @@ def _new_fcurves(action, obj):
 
 
 def write_action(action, obj, frames: np.ndarray, curves) -> None:
-    """Key ``curves`` [(data_path, index, group, values (F,))] at ``frames`` (F,) into ``action``; assign it.
+    """Key ``curves`` into ``action`` and assign it to ``obj``.
 
-    Keys are linear and written in bulk. ``obj`` gets the action (and its slot on Blender 4.4+).
+    curves: [(data_path, index, group, values)] keyed at ``frames`` (F,), values (F,); an entry may carry
+    its own key frames as a fifth item, (data_path, index, group, values (K,), frames (K,)), for curves
+    with fewer keys (reduced keys, constants). Keys are linear and written in bulk. ``obj`` gets the
+    action (and its slot on Blender 4.4+).
     """
     slot, new_fcurve = _new_fcurves(action, obj)
     linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
-    co = np.empty((len(frames), 2), dtype=np.float32)
-    co[:, 0] = frames
-    for path, i, group, values in curves:
+    for curve in curves:
+        path, i, group, values = curve[:4]
+        at = frames if len(curve) < 5 else curve[4]
         fc = new_fcurve(path, i, group)
+        co = np.empty((len(at), 2), dtype=np.float32)
+        co[:, 0] = at
         co[:, 1] = values
-        fc.keyframe_points.add(len(frames))
+        fc.keyframe_points.add(len(at))
         fc.keyframe_points.foreach_set("co", co.ravel())
-        fc.keyframe_points.foreach_set("interpolation", [linear] * len(frames))
+        fc.keyframe_points.foreach_set("interpolation", [linear] * len(at))
         fc.update()
     ad = obj.animation_data or obj.animation_data_create()
     ad.action = action
@@ -269,6 +274,31 @@ def result_info(result, *, take: str, frame_start: int, catch_frame: int | None)
     }
 
 
+def add_take_ball(name: str, result, armature, frames, *, parent_inverse=None):
+    """(ball object, its action): the take's ball parented to ``armature``, keyed at ``frames`` from
+    ``result.ball_pos`` (catcher frame). ``parent_inverse`` (4x4 Matrix) maps the catcher frame into the
+    armature's space when the two differ (a retargeted rig); default identity."""
+    radius = float(result.throw.get("ball", {}).get("radius", 0.033)) if result.throw else 0.033
+    ball = _ball_object(f"Ball.{name}", radius, armature)
+    if parent_inverse is not None:
+        ball.matrix_parent_inverse = parent_inverse
+    ball_action = bpy.data.actions.new(f"Ball.{name}")
+    write_action(ball_action, ball, frames,
+                 [("location", k, "Ball", np.asarray(result.ball_pos)[:, k]) for k in range(3)])
+    return ball, ball_action
+
+
+def add_take_markers(scene, name: str, result, frame_start: int, catch_frame) -> list[str]:
+    """Timeline markers of the take (throw, phase changes, catch); returns their labels."""
+    markers = [(frame_start, f"{name} throw")]
+    markers += [(frame_start + f, f"{name} {phase}") for f, phase in _phase_changes(result)]
+    if catch_frame is not None:
+        markers.append((catch_frame, f"{name} catch"))
+    for frame, label in markers:
+        scene.timeline_markers.new(label, frame=int(frame))
+    return [m[1] for m in markers]
+
+
 def bake_take(armature, result, *, scene=None, frame_start: int | None = None, name: str | None = None) -> Take:
     """Bake ``result`` onto ``armature`` as a new take; returns the Take.
 
@@ -303,20 +333,10 @@ def bake_take(armature, result, *, scene=None, frame_start: int | None = None, n
     action[RESULT_PROPERTY] = json.dumps(result_info(result, take=name, frame_start=frame_start,
                                                      catch_frame=catch_frame))
 
-    radius = float(result.throw.get("ball", {}).get("radius", 0.033)) if result.throw else 0.033
-    ball = _ball_object(f"Ball.{name}", radius, armature)
-    ball_action = bpy.data.actions.new(f"Ball.{name}")
-    write_action(ball_action, ball, frames,
-                 [("location", k, "Ball", np.asarray(result.ball_pos)[:, k]) for k in range(3)])
-
-    markers = [(frame_start, f"{name} throw")]
-    markers += [(frame_start + f, f"{name} {phase}") for f, phase in _phase_changes(result)]
-    if catch_frame is not None:
-        markers.append((catch_frame, f"{name} catch"))
-    for frame, label in markers:
-        scene.timeline_markers.new(label, frame=int(frame))
+    ball, ball_action = add_take_ball(name, result, armature, frames)
+    markers = add_take_markers(scene, name, result, frame_start, catch_frame)
 
     scene.frame_start = frame_start
     scene.frame_end = frame_start + n - 1
     return Take(name=name, action=action, ball=ball, ball_action=ball_action, frame_start=frame_start,
-                frame_end=frame_start + n - 1, catch_frame=catch_frame, markers=[m[1] for m in markers])
+                frame_end=frame_start + n - 1, catch_frame=catch_frame, markers=markers)

@@ -67,7 +67,8 @@ class CATCH_MOTION_OT_preview_throw(bpy.types.Operator):
 
 
 class CATCH_MOTION_OT_generate(bpy.types.Operator):
-    """Simulate the catch and bake it as a new take (action, ball and markers) on the active armature"""
+    """Simulate the catch and bake it as a new take (action, ball and markers) on the active armature; a
+    rig other than the bundled catcher gets the catch retargeted through its bone-map preset"""
 
     bl_idname = "catch_motion.generate"
     bl_label = "Generate Catch"
@@ -76,16 +77,29 @@ class CATCH_MOTION_OT_generate(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.catch_motion
         try:
-            armature = scene_setup.check_armature(_active(context))
-            request = scene_setup.request_from_settings(context, armature)
+            armature = scene_setup.check_armature(_active(context), require_bones=False)
+            retargeted = not scene_setup.is_bundled_rig(armature)
+            if retargeted:
+                from .retarget import apply, ui
+                key, bones, props = ui.resolve(armature)
+                options, tolerance = ui.options_of(armature)
+                context.view_layer.update()
+                frame = apply.catcher_frame(armature, bones)
+                request = scene_setup.request_from_settings(context, armature, frame=frame)
+            else:
+                request = scene_setup.request_from_settings(context, armature)
             from ..sim_core.episode import simulate
             result = simulate(request.throw, request.config, seed=request.seed)
             bake.check_result(result)
+            if retargeted:
+                take = apply.bake_retargeted_take(armature, result, bones, preset_key=key, properties=props,
+                                                  scene=context.scene, context=context, frame=frame,
+                                                  options=options, key_tolerance=tolerance)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}
-        take = bake.bake_take(armature, result, scene=context.scene)
+        if not retargeted:
+            take = bake.bake_take(armature, result, scene=context.scene)
         settings.last_result = take_summary(take, result)
         self.report({'INFO'} if result.outcome == "caught" else {'WARNING'}, settings.last_result)
         return {'FINISHED'}
-

@@ -63,8 +63,9 @@ class CatchRequest:
 
 # ---- checks and the request -----------------------------------------------------------------------
 
-def check_armature(obj) -> bpy.types.Object:
-    """``obj`` if it is an armature with every bone in BODY_NAMES; else CatchInputError naming the problem."""
+def check_armature(obj, *, require_bones: bool = True) -> bpy.types.Object:
+    """``obj`` if it is an armature (with every bone in BODY_NAMES unless ``require_bones`` is False: a
+    foreign rig that is retargeted); else CatchInputError naming the problem."""
     if obj is None:
         raise CatchInputError("No active object: select the catcher armature (or click Add Catcher)")
     if obj.type != 'ARMATURE':
@@ -73,7 +74,7 @@ def check_armature(obj) -> bpy.types.Object:
     if obj.mode == 'EDIT':
         raise CatchInputError(f"Armature '{obj.name}' is in Edit Mode; switch to Object or Pose Mode")
     missing = [name for name in BODY_NAMES if name not in obj.data.bones]
-    if missing:
+    if missing and require_bones:
         raise CatchInputError(f"Armature '{obj.name}' lacks the bones {', '.join(missing)}; "
                               "use Add Catcher or rename its bones to the body names")
     return obj
@@ -84,9 +85,16 @@ def scene_fps(scene) -> float:
     return scene.render.fps / scene.render.fps_base
 
 
-def to_catcher_frame(armature, point) -> np.ndarray:
-    """World ``point`` (3,) -> (3,) in the armature's local space (the catcher frame)."""
-    local = armature.matrix_world.inverted_safe() @ Vector(point)
+def is_bundled_rig(obj) -> bool:
+    """True if the armature ``obj`` has every bone in BODY_NAMES (it is baked without retargeting)."""
+    return all(name in obj.data.bones for name in BODY_NAMES)
+
+
+def to_catcher_frame(armature, point, frame=None) -> np.ndarray:
+    """World ``point`` (3,) -> (3,) in the catcher frame: the armature's local space, or the world matrix
+    ``frame`` of a retargeted rig's catcher frame (``retarget.apply.catcher_frame``)."""
+    frame = armature.matrix_world if frame is None else frame
+    local = frame.inverted_safe() @ Vector(point)
     return np.round(np.array(local[:], dtype=float), 6)   # Blender stores float32: keep the JSON tidy
 
 
@@ -98,8 +106,9 @@ def _finite(name: str, value: float) -> float:
 
 
 def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_mass: float,
-                       ball_radius: float) -> ThrowSpec:
-    """The throw from ``thrower``'s location through ``target``'s after ``flight_time`` s, catcher frame.
+                       ball_radius: float, frame=None) -> ThrowSpec:
+    """The throw from ``thrower``'s location through ``target``'s after ``flight_time`` s, catcher frame
+    (``frame``: see ``to_catcher_frame``).
 
     Raises CatchInputError or ThrowError (both ValueError) with a message for the user.
     """
@@ -111,19 +120,20 @@ def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_ma
         ball = BallSpec(_finite("Ball mass", ball_mass), _finite("Ball radius", ball_radius))
     except ValueError as e:
         raise CatchInputError(f"{str(e)[0].upper()}{str(e)[1:]}") from e
-    release = to_catcher_frame(armature, thrower.matrix_world.translation)
-    arrival = to_catcher_frame(armature, target.matrix_world.translation)
+    release = to_catcher_frame(armature, thrower.matrix_world.translation, frame)
+    arrival = to_catcher_frame(armature, target.matrix_world.translation, frame)
     return ThrowSpec.aimed(release, arrival, float(flight_time), ball)
 
 
-def request_from_settings(context, armature) -> CatchRequest:
-    """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message)."""
+def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
+    """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message).
+    ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space)."""
     scene = context.scene
     settings = scene.catch_motion
     context.view_layer.update()  # matrix_world of objects moved by scripts since the last redraw
     throw = throw_from_objects(armature, settings.thrower, settings.target,
                                flight_time=settings.flight_time, ball_mass=settings.ball_mass,
-                               ball_radius=settings.ball_radius)
+                               ball_radius=settings.ball_radius, frame=frame)
     try:
         f_max = _finite("Max hand force", settings.f_max)
         if f_max > MAX_HAND_FORCE:

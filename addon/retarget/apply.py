@@ -1,0 +1,258 @@
+"""Bake a simulated catch onto a foreign armature (Rigify, Mixamo, a custom rig) as a new take.
+
+The rig's *catcher frame* (where the simulation runs, see ``catcher_frame``): origin on the rig's floor
+between its hips, Z up (world), +X towards the rig's left side, so the rig faces -Y; unit scale. The
+throw is read in that frame and the ball is drawn in it, so neither the rig's object transform (a Mixamo
+import's 90 degree turn and 0.01 scale, say) nor its bone rolls matter.
+
+``bake_retargeted_take`` computes the bone poses with ``solve.retarget`` (plain numpy), turns them into
+each mapped pose bone's local rotation with Blender's own evaluation of the rig, one body level at a time
+(so bones whose parents are driven by constraints, as Rigify's FK controls are, come out right), and writes
+one new Action with ``bake.write_action``. Unmapped bones get no keys. The previous action is kept (fake
+user); bone rest poses and rolls are not touched.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+
+import bpy
+import numpy as np
+from mathutils import Euler, Matrix, Quaternion, Vector
+
+from ...sim_core.model import BODY_NAMES, PARENT, load_model, skeleton
+from .. import bake
+from . import solve
+
+LEFT = ("upper_arm.L", "thigh.L")
+RIGHT = ("upper_arm.R", "thigh.R")
+RETARGET_PROPERTY = "catch_motion_retarget"
+
+
+def _levels() -> list:
+    depth = {}
+    for name in BODY_NAMES:
+        depth[name] = 0 if PARENT[name] is None else depth[PARENT[name]] + 1
+    return [tuple(n for n in BODY_NAMES if depth[n] == d) for d in range(max(depth.values()) + 1)]
+
+
+LEVELS = _levels()
+
+
+@functools.lru_cache(maxsize=1)
+def source_tails() -> np.ndarray:
+    """(15, 3) tails of the bundled rig's bones at rest (for hand, foot and head directions)."""
+    return np.array([b["tail"] for b in skeleton(load_model())], dtype=float)
+
+
+def _np(m) -> np.ndarray:
+    return np.array([list(r) for r in m], dtype=float)
+
+
+def _rotation(m: Matrix) -> Matrix:
+    """The rotation of a 4x4 or 3x3 matrix with (uniform or not) scale removed."""
+    return m.to_3x3().normalized()
+
+
+def catcher_frame(armature, bones: dict) -> Matrix:
+    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name."""
+    mw = armature.matrix_world
+    data = armature.data.bones
+    head = {b: mw @ data[n].head_local for b, n in bones.items()}
+    side = sum((head[b] for b in LEFT), Vector()) - sum((head[b] for b in RIGHT), Vector())
+    x = Vector((side.x, side.y, 0.0))
+    if x.length < 1e-6:
+        raise ValueError(f"cannot tell the left from the right side of '{armature.name}': its left and right "
+                         "hips and shoulders are at the same place seen from above")
+    x.normalize()
+    z = Vector((0.0, 0.0, 1.0))
+    y = z.cross(x)
+    hips = (head["thigh.L"] + head["thigh.R"]) / 2.0
+    ankle_height = (head["foot.L"].z + head["foot.R"].z) / 2.0
+    src = skeleton(load_model())
+    src_heads = np.array([b["head"] for b in src])
+    tgt_heads = np.array([list(head[b]) for b in BODY_NAMES])
+    scale = solve.leg_length(tgt_heads) / solve.leg_length(src_heads)
+    src_ankle = float(np.mean([src_heads[solve.INDEX[f], 2] for f in ("foot.L", "foot.R")]))
+    floor = ankle_height - scale * src_ankle
+    m = Matrix.Identity(4)
+    m.col[0][:3], m.col[1][:3], m.col[2][:3] = x, y, z
+    m.translation = (hips.x, hips.y, floor)
+    return m
+
+
+def rig_rest(armature, bones: dict, frame: Matrix) -> solve.RigRest:
+    """The mapped bones' rest matrices and tails in the catcher frame ``frame`` (world matrix)."""
+    to_frame = frame.inverted() @ armature.matrix_world
+    rot = _rotation(to_frame)
+    mats, tails = [], []
+    for body in BODY_NAMES:
+        bone = armature.data.bones[bones[body]]
+        m = (rot @ _rotation(bone.matrix_local)).to_4x4()
+        m.translation = to_frame @ bone.head_local
+        mats.append(_np(m))
+        tails.append(list(to_frame @ bone.tail_local))
+    return solve.RigRest(matrices=np.array(mats), tails=np.array(tails))
+
+
+def _rotation_mode(pb) -> str:
+    return 'QUATERNION' if pb.rotation_mode == 'AXIS_ANGLE' else pb.rotation_mode
+
+
+def solve_local_poses(armature, bones: dict, poses: solve.Retargeted, frame: Matrix, *, context=None) -> dict:
+    """Local channels of the mapped pose bones: body -> (location (F, 3) or None, rotation (F, 4) wxyz).
+
+    Each frame sets the bones level by level (pelvis; torso and thighs; ...) from their wanted armature
+    space rotation and lets Blender evaluate the rig between levels, so a bone's parent is wherever the
+    rig (constraints included) puts it. Only the root gets a location.
+    """
+    context = context or bpy.context
+    to_arm = armature.matrix_world.inverted() @ frame
+    rot_arm = _np(_rotation(to_arm))
+    rotations = np.einsum("ij,fbjk->fbik", rot_arm, poses.rotations)
+    root = np.array([list(to_arm @ Vector(p)) for p in poses.heads[:, 0]])
+    pbs = {b: armature.pose.bones[bones[b]] for b in BODY_NAMES}
+    n = len(rotations)
+    quat = {b: np.empty((n, 4)) for b in BODY_NAMES}
+    loc = np.empty((n, 3))
+    for f in range(n):
+        for level in LEVELS:
+            for body in level:
+                pb = pbs[body]
+                i = solve.INDEX[body]
+                m = Matrix(rotations[f, i].tolist()).to_4x4()
+                m.translation = root[f] if body == "pelvis" else pb.matrix.translation
+                local = armature.convert_space(pose_bone=pb, matrix=m, from_space='POSE', to_space='LOCAL')
+                q = local.to_quaternion()
+                pb.rotation_quaternion = q
+                if pb.rotation_mode not in ('QUATERNION', 'AXIS_ANGLE'):
+                    pb.rotation_euler = q.to_euler(pb.rotation_mode)
+                if body == "pelvis":
+                    pb.location = local.translation
+                    loc[f] = local.translation
+                quat[body][f] = q[:]
+            context.view_layer.update()
+    return {b: (loc if b == "pelvis" else None, bake.continuous(quat[b])) for b in BODY_NAMES}
+
+
+def _euler_keys(quats: np.ndarray, mode: str) -> np.ndarray:
+    out = np.empty((len(quats), 3))
+    prev = None
+    for f, q in enumerate(quats):
+        e = Quaternion(q).to_euler(mode) if prev is None else Quaternion(q).to_euler(mode, prev)
+        out[f] = e[:]
+        prev = Euler(e, mode)
+    return out
+
+
+def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *, tolerance: float = 0.0,
+                   properties: dict | None = None) -> list:
+    """The F-curves of a take for ``bake.write_action``: rotation (quaternion, or Euler in the bone's own
+    mode) of every mapped bone, location of the root, constant keys of the preset's properties. With
+    ``tolerance`` > 0 each bone keeps only the frames that ``solve.reduce_keys`` needs (quaternion
+    components and metres; radians for Euler)."""
+    curves = []
+    for body in BODY_NAMES:
+        name = bones[body]
+        pb = armature.pose.bones[name]
+        base = f'pose.bones["{bpy.utils.escape_identifier(name)}"]'
+        loc, quat = channels[body]
+        mode = _rotation_mode(pb)
+        if mode == 'QUATERNION':
+            rot_path, rot = "rotation_quaternion", quat
+        else:
+            rot_path, rot = "rotation_euler", _euler_keys(quat, mode)
+        columns = [rot] + ([loc] if loc is not None else [])
+        keep = solve.reduce_keys(np.hstack(columns), tolerance) if tolerance > 0 else np.arange(len(frames))
+        if loc is not None:
+            curves += [(f"{base}.location", k, name, loc[keep, k], frames[keep]) for k in range(3)]
+        curves += [(f"{base}.{rot_path}", k, name, rot[keep, k], frames[keep]) for k in range(rot.shape[1])]
+    for bone, props in (properties or {}).items():
+        if bone not in armature.pose.bones:
+            continue
+        for prop, value in props.items():
+            path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]["{bpy.utils.escape_identifier(prop)}"]'
+            curves.append((path, 0, bone, np.array([float(value)]), frames[:1]))
+    return curves
+
+
+def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "", properties: dict | None = None,
+                         scene=None, context=None, frame: Matrix | None = None, frame_start: int | None = None,
+                         name: str | None = None, options: solve.RetargetOptions = solve.RetargetOptions(),
+                         key_tolerance: float = 0.0) -> bake.Take:
+    """Bake ``result`` onto the foreign ``armature`` as a new take (action, ball, markers); returns the Take.
+
+    bones: body -> bone name of the rig (all 15, see ``presets.match``); properties: the preset's
+    ``{pose_bone: {property: value}}`` keyed as constants; frame: the catcher frame the result was
+    simulated in (default ``catcher_frame``); key_tolerance: drop keys that linear interpolation
+    reproduces within this (quaternion units / metres; 0 keeps one key per frame).
+    Raises ValueError before creating anything if the result or the map cannot be used.
+    """
+    context = context or bpy.context
+    scene = scene or context.scene
+    bake.check_result(result)
+    missing = [f"{bones.get(b)} ({b})" for b in BODY_NAMES if bones.get(b) not in armature.data.bones]
+    if missing:
+        raise ValueError(f"armature '{armature.name}' lacks the bones {', '.join(missing)}")
+    if not (math.isfinite(key_tolerance) and key_tolerance >= 0):
+        raise ValueError(f"key tolerance {key_tolerance!r} must be 0 or more")
+    frame = frame if frame is not None else catcher_frame(armature, bones)
+    poses = solve.retarget(result, rig_rest(armature, bones, frame), source_tails(), options)
+    frame_start = scene.frame_start if frame_start is None else int(frame_start)
+    name = name or bake.next_take_name()
+    n = len(result.times)
+    frames = frame_start + np.arange(n, dtype=float)
+    catch_index = bake.catch_frame_index(result)
+    catch_frame = None if catch_index is None else frame_start + catch_index
+
+    ad = armature.animation_data
+    previous = ad.action if ad else None
+    previous_slot = getattr(ad, "action_slot", None) if ad else None
+    if previous is not None:
+        previous.use_fake_user = True
+        ad.action = None                 # the old take must not drive the bones while we solve
+    saved_props = {}
+    for bone, props in (properties or {}).items():
+        pb = armature.pose.bones.get(bone)
+        for prop, value in (props.items() if pb is not None else ()):
+            saved_props[(bone, prop)] = pb.get(prop)
+            pb[prop] = type(pb[prop])(value) if prop in pb else value
+    for body in BODY_NAMES:
+        pb = armature.pose.bones[bones[body]]
+        pb.location = (0.0, 0.0, 0.0)
+        pb.scale = (1.0, 1.0, 1.0)
+        if pb.rotation_mode == 'AXIS_ANGLE':
+            pb.rotation_mode = 'QUATERNION'
+    context.view_layer.update()
+    try:
+        channels = solve_local_poses(armature, bones, poses, frame, context=context)
+    except Exception:
+        if previous is not None:         # leave the rig on its old take
+            ad.action = previous
+            if previous_slot is not None:
+                ad.action_slot = previous_slot
+        raise
+    finally:
+        for (bone, prop), value in saved_props.items():
+            if value is not None:
+                armature.pose.bones[bone][prop] = value
+
+    action = bpy.data.actions.new(name)
+    action.use_fake_user = True
+    bake.write_action(action, armature, frames, channel_curves(armature, bones, channels, frames,
+                                                               tolerance=key_tolerance, properties=properties))
+    info = bake.result_info(result, take=name, frame_start=frame_start, catch_frame=catch_frame)
+    info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
+                        "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance}
+    action[bake.RESULT_PROPERTY] = json.dumps(info)
+    action[RETARGET_PROPERTY] = preset_key
+
+    parent_inverse = armature.matrix_world.inverted() @ frame
+    ball, ball_action = bake.add_take_ball(name, result, armature, frames, parent_inverse=parent_inverse)
+    markers = bake.add_take_markers(scene, name, result, frame_start, catch_frame)
+    scene.frame_start = frame_start
+    scene.frame_end = frame_start + n - 1
+    return bake.Take(name=name, action=action, ball=ball, ball_action=ball_action, frame_start=frame_start,
+                     frame_end=frame_start + n - 1, catch_frame=catch_frame, markers=markers)

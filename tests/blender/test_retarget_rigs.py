@@ -1,0 +1,353 @@
+"""Retargeting the simulated catch onto foreign rigs through ``catch_motion.generate``.
+
+Two rigs: a Rigify rig generated here from Blender's human metarig (Rigify is a core add-on; generated
+once per test session and reused) and a Mixamo-named armature built here the way an FBX import leaves it
+(bones in centimetres, Y up, object turned 90 degrees about X and scaled 0.01, arbitrary bone rolls, an
+idle action already assigned). For each: the bake succeeds, every mapped bone is keyed, the old action is
+kept, at the catch frame the rig's hand holds the ball (within 5 cm of the hand bone) and the planted feet
+slide at most 2 cm (the catcher stands during reach-tier catches). A rig lacking bones is refused with a
+message naming them and nothing is created.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from conftest import ADDON_MODULE
+
+HAND_TOLERANCE = 0.05   # m, ball centre to the hand bone
+FOOT_SLIDE = 0.02       # m, horizontal travel of a planted ankle
+
+
+# ---- helpers -----------------------------------------------------------------------------------------
+
+def fcurves_of_action(action):
+    import bpy
+
+    if bpy.app.version >= (4, 4, 0):
+        from bpy_extras.anim_utils import action_get_channelbag_for_slot
+        return list(action_get_channelbag_for_slot(action, action.slots[0]).fcurves)
+    return list(action.fcurves)
+
+
+def keyed_paths(action) -> dict:
+    return {(fc.data_path, fc.array_index): len(fc.keyframe_points) for fc in fcurves_of_action(action)}
+
+
+def world_head_tail(obj, bone):
+    pb = obj.pose.bones[bone]
+    mw = obj.matrix_world
+    return np.array(mw @ pb.head), np.array(mw @ pb.tail)
+
+
+def segment_distance(p, a, b) -> float:
+    ab = b - a
+    u = float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + u * ab)))
+
+
+def place_throw(context, armature, arrival, *, release=(0.0, -6.0, 1.6)):
+    """Thrower and target empties at catcher-frame points of ``armature`` (its catcher frame)."""
+    import importlib
+
+    import bpy
+    from mathutils import Vector
+
+    apply = importlib.import_module(ADDON_MODULE + ".addon.retarget.apply")
+    ui = importlib.import_module(ADDON_MODULE + ".addon.retarget.ui")
+    context.view_layer.update()
+    _, bones, _ = ui.resolve(armature)
+    frame = apply.catcher_frame(armature, bones)
+    empties = []
+    for name, p in (("Thrower", release), ("Target", arrival)):
+        e = bpy.data.objects.new(name, None)
+        e.location = frame @ Vector(p)
+        context.scene.collection.objects.link(e)
+        empties.append(e)
+    settings = context.scene.catch_motion
+    settings.thrower, settings.target = empties
+    settings.flight_time = 1.0
+    context.scene.render.fps = 30
+    return frame
+
+
+def generate_on(context, armature) -> dict:
+    """Run generate with ``armature`` active; returns what the tests look at."""
+    import bpy
+
+    for obj in context.view_layer.objects:
+        obj.select_set(False)
+    context.view_layer.objects.active = armature
+    armature.select_set(True)
+    assert bpy.ops.catch_motion.generate() == {'FINISHED'}
+    action = armature.animation_data.action
+    info = json.loads(action["catch_motion_result"])
+    ball = bpy.data.objects["Ball." + action.name]
+    scene = context.scene
+    return {"armature": armature, "action": action, "info": info, "ball": ball,
+            "frames": range(scene.frame_start, scene.frame_end + 1)}
+
+
+def sample(context, take, bones) -> dict:
+    """World heads and tails of ``bones`` and the ball at every frame of the take."""
+    out = {b: [] for b in bones}
+    out["ball"] = []
+    for f in take["frames"]:
+        context.scene.frame_set(f)
+        for b in bones:
+            out[b].append(world_head_tail(take["armature"], b))
+        out["ball"].append(np.array(take["ball"].matrix_world.translation))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def check_take(context, take, *, hand_bones, foot_bones, mapped):
+    info = take["info"]
+    assert info["outcome"] == "caught", info
+    assert info["retarget"]["bones"] == mapped
+    paths = keyed_paths(take["action"])
+    n = len(take["frames"])
+    import bpy
+
+    for body, bone in mapped.items():
+        base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
+        rot = [paths.get((f"{base}.rotation_quaternion", k), 0) for k in range(4)]
+        assert min(rot) >= 1, f"{bone} ({body}) has no rotation keys"
+        if body == "pelvis":
+            assert all(paths.get((f"{base}.location", k), 0) >= 1 for k in range(3))
+    keyed_bones = {p.split('"')[1] for p, _ in paths if p.startswith("pose.bones")}
+    assert set(mapped.values()) <= keyed_bones
+
+    s = sample(context, take, list(hand_bones.values()) + list(foot_bones))
+    f = info["catch_frame"] - take["frames"].start
+    side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
+    hand = hand_bones[side]
+    d = segment_distance(s["ball"][f], *s[hand][f])
+    assert d <= HAND_TOLERANCE, f"ball {d * 100:.1f} cm from {hand} at the catch frame"
+    # held: the ball stays in the hand after the catch
+    after = [segment_distance(s["ball"][k], *s[hand][k]) for k in range(f, n)]
+    assert max(after) <= HAND_TOLERANCE + 0.01
+    for foot in foot_bones:
+        heads = s[foot][:, 0]
+        slide = np.max(np.linalg.norm(heads[:, :2] - heads[0, :2], axis=1))
+        assert slide <= FOOT_SLIDE, f"{foot} slides {slide * 100:.1f} cm"
+        assert np.ptp(heads[:, 2]) <= FOOT_SLIDE
+    return s
+
+
+# ---- Rigify ------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="session")
+def rigify_blend(bpy_session, tmp_path_factory):
+    """A .blend holding a rig generated by Rigify from the human metarig (about 5-15 s, once)."""
+    import addon_utils
+
+    bpy = bpy_session
+    addon_utils.enable("rigify", default_set=True)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.object.armature_human_metarig_add()
+    metarig = bpy.context.view_layer.objects.active
+    bpy.ops.pose.rigify_generate()
+    rig = bpy.context.view_layer.objects.active
+    assert rig is not metarig and rig.type == 'ARMATURE'
+    rig.name = "RigifyRig"
+    bpy.data.objects.remove(metarig)
+    path = tmp_path_factory.mktemp("rigify") / "rigify.blend"
+    bpy.data.libraries.write(str(path), {rig}, fake_user=True)
+    return path
+
+
+def append_rig(bpy, context, path, name):
+    with bpy.data.libraries.load(str(path), link=False) as (src, dst):
+        dst.objects = [name]
+    rig = dst.objects[0]
+    context.scene.collection.objects.link(rig)
+    return rig
+
+
+@pytest.fixture(scope="module")
+def rigify_take(bpy_session, catch_addon, rigify_blend):
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = append_rig(bpy, context, rigify_blend, "RigifyRig")
+    old = bpy.data.actions.new("RigifyIdle")
+    rig.animation_data_create().action = old
+    place_throw(context, rig, (-0.35, 0.0, 1.25))
+    take = generate_on(context, rig)
+    take["old"] = old
+    return take
+
+
+def test_rigify_detected_and_baked(rigify_take):
+    info = rigify_take["info"]
+    assert info["retarget"]["preset"] == "rigify_fk"
+    assert rigify_take["action"].name.startswith("Catch.")
+    assert rigify_take["old"].name in __import__("bpy").data.actions and rigify_take["old"].use_fake_user
+    assert rigify_take["action"].use_fake_user
+
+
+def test_rigify_hand_holds_ball_and_feet_stay(bpy_session, rigify_take):
+    mapped = rigify_take["info"]["retarget"]["bones"]
+    assert mapped["hand.R"] == "hand_fk.R" and mapped["pelvis"] == "torso"
+    # measured on the deform bones: what the mesh follows after Rigify's constraints
+    check_take(bpy_session.context, rigify_take, hand_bones={"L": "DEF-hand.L", "R": "DEF-hand.R"},
+               foot_bones=("DEF-foot.L", "DEF-foot.R"), mapped=mapped)
+
+
+def test_rigify_limbs_switched_to_fk_in_the_take(rigify_take):
+    paths = keyed_paths(rigify_take["action"])
+    for bone in ("upper_arm_parent.L", "upper_arm_parent.R", "thigh_parent.L", "thigh_parent.R"):
+        assert (f'pose.bones["{bone}"]["IK_FK"]', 0) in paths
+
+
+# ---- Mixamo ------------------------------------------------------------------------------------------
+
+MIXAMO_BONES = [  # name, parent, head, tail (cm, Y up, facing +Z as an FBX import leaves it)
+    ("Hips", None, (0, 98, 0), (0, 108, 0)),
+    ("Spine", "Hips", (0, 108, 0), (0, 120, 1)),
+    ("Spine1", "Spine", (0, 120, 1), (0, 133, 1)),
+    ("Spine2", "Spine1", (0, 133, 1), (0, 146, 0)),
+    ("Neck", "Spine2", (0, 146, 0), (0, 156, 1)),
+    ("Head", "Neck", (0, 156, 1), (0, 175, 1)),
+    ("LeftShoulder", "Spine2", (5, 141, -1), (16, 142, -2)),
+    ("LeftArm", "LeftShoulder", (16, 142, -2), (44, 142, -3)),
+    ("LeftForeArm", "LeftArm", (44, 142, -3), (70, 142, -2)),
+    ("LeftHand", "LeftForeArm", (70, 142, -2), (79, 142, -1)),
+    ("LeftHandMiddle1", "LeftHand", (79, 142, -1), (88, 142, -1)),
+    ("LeftUpLeg", "Hips", (9, 94, 0), (9, 51, 1)),
+    ("LeftLeg", "LeftUpLeg", (9, 51, 1), (9, 9, -2)),
+    ("LeftFoot", "LeftLeg", (9, 9, -2), (9, 2, 11)),
+    ("LeftToeBase", "LeftFoot", (9, 2, 11), (9, 1, 18)),
+]
+
+
+def mixamo_armature(context, *, name="MixamoRig", prefix="mixamorig:", drop=(), location=(1.5, 0.5, 0.0),
+                    yaw_deg=25.0):
+    """A Mixamo-named armature built like an FBX import (see the module docstring)."""
+    import bpy
+    from mathutils import Euler, Vector
+
+    bones = list(MIXAMO_BONES)
+    bones += [(n.replace("Left", "Right"), p.replace("Left", "Right") if p else p, (-h[0], h[1], h[2]),
+               (-t[0], t[1], t[2])) for n, p, h, t in MIXAMO_BONES if n.startswith("Left")]
+    arm = bpy.data.objects.new(name, bpy.data.armatures.new(name))
+    context.scene.collection.objects.link(arm)
+    arm.rotation_euler = Euler((math.radians(90.0), 0.0, math.radians(yaw_deg)), 'XYZ')
+    arm.scale = (0.01, 0.01, 0.01)
+    arm.location = location
+    context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    eb = arm.data.edit_bones
+    for k, (n, p, h, t) in enumerate(bones):
+        if n in drop:
+            continue
+        b = eb.new(prefix + n)
+        b.head, b.tail = Vector(h), Vector(t)
+        b.roll = math.radians(37.0 * k % 180 - 90)          # arbitrary rolls, as in real exports
+    for n, p, h, t in bones:
+        if n in drop or p is None:
+            continue
+        parent = p
+        while parent in drop:
+            parent = next(q for m, q, _, _ in bones if m == parent)
+        eb[prefix + n].parent = eb[prefix + parent]
+    bpy.ops.object.mode_set(mode='OBJECT')
+    for pb in arm.pose.bones:
+        pb.rotation_mode = 'QUATERNION'
+    context.view_layer.update()
+    return arm
+
+
+@pytest.fixture(scope="module")
+def mixamo_take(bpy_session, catch_addon):
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = mixamo_armature(context, prefix="mixamorig1:")   # a numbered namespace, as Mixamo exports have
+    rest = {b.name: [list(r) for r in b.matrix_local] for b in rig.data.bones}
+    idle = bpy.data.actions.new("MixamoIdle")
+    rig.animation_data_create().action = idle
+    place_throw(context, rig, (0.3, 0.0, 1.35))          # to the rig's left
+    take = generate_on(context, rig)
+    take.update(old=idle, rest=rest)
+    return take
+
+
+def test_mixamo_bake(bpy_session, mixamo_take):
+    info = mixamo_take["info"]
+    assert info["retarget"]["preset"] == "mixamo"
+    assert info["strategy"] == "left"
+    mapped = info["retarget"]["bones"]
+    assert mapped["pelvis"] == "mixamorig1:Hips"
+    check_take(bpy_session.context, mixamo_take,
+               hand_bones={"L": "mixamorig1:LeftHand", "R": "mixamorig1:RightHand"},
+               foot_bones=("mixamorig1:LeftFoot", "mixamorig1:RightFoot"), mapped=mapped)
+
+
+def test_mixamo_non_destructive(bpy_session, mixamo_take):
+    bpy = bpy_session
+    rig = mixamo_take["armature"]
+    assert mixamo_take["old"].name in bpy.data.actions and mixamo_take["old"].use_fake_user
+    rest = {b.name: [list(r) for r in b.matrix_local] for b in rig.data.bones}
+    assert rest == mixamo_take["rest"]                                   # rest pose and rolls untouched
+    paths = keyed_paths(mixamo_take["action"])
+    for unmapped in ("mixamorig1:Spine1", "mixamorig1:Head", "mixamorig1:LeftShoulder", "mixamorig1:LeftToeBase"):
+        assert not any(p.startswith(f'pose.bones["{unmapped}"]') for p, _ in paths), unmapped
+        assert tuple(rig.pose.bones[unmapped].rotation_quaternion) == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_second_take_keeps_the_first(bpy_session, mixamo_take):
+    bpy = bpy_session
+    context = bpy.context
+    rig = mixamo_take["armature"]
+    first = mixamo_take["action"]
+    settings = rig.catch_motion_retarget
+    settings.reduce_keys, settings.key_tolerance = True, 0.002
+    try:
+        take = generate_on(context, rig)
+    finally:
+        settings.reduce_keys = False
+    assert take["action"] != first and first.name in bpy.data.actions
+    full = sum(keyed_paths(first).values())
+    reduced = sum(keyed_paths(take["action"]).values())
+    assert reduced < 0.7 * full, (reduced, full)
+    assert take["info"]["retarget"]["key_tolerance"] == pytest.approx(0.002)
+    mapped = take["info"]["retarget"]["bones"]
+    check_take(context, take, hand_bones={"L": "mixamorig1:LeftHand", "R": "mixamorig1:RightHand"},
+               foot_bones=("mixamorig1:LeftFoot", "mixamorig1:RightFoot"), mapped=mapped)
+
+
+# ---- refused rigs ------------------------------------------------------------------------------------
+
+def snapshot(bpy):
+    data = bpy.data
+    return {"actions": sorted(data.actions.keys()), "objects": sorted(data.objects.keys()),
+            "meshes": sorted(data.meshes.keys()), "markers": sorted(m.name for m in bpy.context.scene.timeline_markers)}
+
+
+def test_rig_lacking_bones_is_refused(bpy_session, catch_addon):
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = mixamo_armature(context, drop=("LeftHand", "RightFoot"))
+    thrower = bpy.data.objects.new("T", None)
+    target = bpy.data.objects.new("A", None)
+    for e, loc in ((thrower, (0, -6, 1.6)), (target, (-0.3, 0, 1.3))):
+        e.location = loc
+        context.scene.collection.objects.link(e)
+    context.scene.catch_motion.thrower, context.scene.catch_motion.target = thrower, target
+    context.view_layer.objects.active = rig
+    before = snapshot(bpy)
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.catch_motion.generate()
+    text = str(err.value)
+    assert "lacks the bones" in text
+    assert "mixamorig:LeftHand" in text and "(hand.L)" in text
+    assert "mixamorig:RightFoot" in text and "(foot.R)" in text
+    assert "mixamorig:Hips" not in text
+    assert snapshot(bpy) == before
+    assert rig.animation_data is None or rig.animation_data.action is None
