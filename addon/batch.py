@@ -67,8 +67,11 @@ class TakeJob:
     flight_time: float | None = None
 
 
-def suite_take_name(seed: int, index: int) -> str:
-    return f"s{int(seed)}_i{int(index):05d}"
+def suite_take_name(seed: int, index: int, tiers=TIERS) -> str:
+    """``s<seed>_i<index>``; with a tier selection other than all tiers ``s<seed>_<tiers>_i<index>``
+    (the selection changes the throws)."""
+    tag = "" if tuple(tiers) == tuple(TIERS) else "_" + "+".join(tiers)
+    return f"s{int(seed)}{tag}_i{int(index):05d}"
 
 
 def suite_jobs(seed: int, indices, *, tiers=TIERS, strategy: str = "auto") -> list[TakeJob]:
@@ -76,7 +79,7 @@ def suite_jobs(seed: int, indices, *, tiers=TIERS, strategy: str = "auto") -> li
     jobs = []
     for i in indices:
         st = suite_throw(seed, i, tuple(tiers))
-        jobs.append(TakeJob(name=suite_take_name(seed, i), throw=st.throw, seed=int(seed) * SEED_STRIDE + int(i),
+        jobs.append(TakeJob(name=suite_take_name(seed, i, tiers), throw=st.throw, seed=int(seed) * SEED_STRIDE + int(i),
                             strategy=strategy, arrival=tuple(st.arrival), flight_time=st.flight_time,
                             info={"suite_seed": int(seed), "index": int(i), "tier": st.tier,
                                   "tiers": list(tiers)}))
@@ -276,8 +279,10 @@ class CatcherTemplate:
     """A file holding just the bundled catcher (built once with ``add_catcher``), reopened for every take:
     building the mannequin costs about 0.3 s, reopening the file a few milliseconds."""
 
-    def __init__(self, folder: Path):
-        self.path = Path(folder) / ".catch_motion_catcher_template.blend"
+    def __init__(self):
+        import tempfile
+        self.folder = Path(tempfile.mkdtemp(prefix="catch_motion_template_"))   # private: shards may share out
+        self.path = self.folder / "catcher.blend"
         self.ready = False
 
     def open(self, context) -> "scene_setup.CatcherObjects":
@@ -297,7 +302,8 @@ class CatcherTemplate:
         return objs
 
     def remove(self) -> None:
-        self.path.unlink(missing_ok=True)
+        import shutil
+        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 def build_take(context, job: TakeJob, result, *, fps: int, take_name: str | None = None, objs=None):
@@ -508,7 +514,7 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions, *, after_bake=None) -> Ba
     for j in todo:                                   # a redone take is unfinished until its JSON is back
         layout.json(j.name).unlink(missing_ok=True)
 
-    template = CatcherTemplate(layout.takes)
+    template = CatcherTemplate()
     try:
         _run_todo(todo, npz, layout, opts, after_bake, template, records)
     finally:
