@@ -165,6 +165,8 @@ class WorkerPool:
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(paths + [env["PYTHONPATH"]] if env.get("PYTHONPATH") else paths)
         env["PYTHONDONTWRITEBYTECODE"] = "1"
+        for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):   # one core per worker
+            env.setdefault(var, "1")
         self.replies: queue.Queue = queue.Queue()
         self.procs = []
         for w in range(k):
@@ -229,10 +231,19 @@ class WorkerPool:
                 p.kill()
 
 
-def simulate_all(jobs: list[TakeJob], npz_paths: dict, *, fps: int, workers: int):
+def start_pool(jobs: list, workers: int) -> "WorkerPool | None":
+    """Worker processes for ``simulate_all`` (None when one process is enough). Start them early: each
+    spends a moment importing and settling the catcher before its first take."""
+    return WorkerPool(min(workers, len(jobs))) if workers > 1 and len(jobs) > 1 else None
+
+
+def simulate_all(jobs: list[TakeJob], npz_paths: dict, *, fps: int, workers: int, pool=None):
     """Simulate ``jobs``, saving each result to ``npz_paths[name]``. Yields (job, EpisodeResult or None,
-    error or None) as takes finish (in order with one worker, in completion order with several)."""
-    if workers <= 1 or len(jobs) <= 1:
+    error or None) as takes finish (in order with one worker, in completion order with several).
+    pool: workers from ``start_pool`` (closed here), else they are started here if ``workers`` > 1."""
+    if pool is None:
+        pool = start_pool(jobs, workers)
+    if pool is None:
         from ..sim_core.episode import simulate
         for job in jobs:
             try:
@@ -243,7 +254,6 @@ def simulate_all(jobs: list[TakeJob], npz_paths: dict, *, fps: int, workers: int
                 yield job, None, f"{type(e).__name__}: {e}".splitlines()[0]
         return
     by_name = {j.name: j for j in jobs}
-    pool = WorkerPool(min(workers, len(jobs)))
     try:
         work = [(j.name, {"throw": j.throw.to_dict(), "config": _config(j, fps).to_dict(), "seed": j.seed,
                           "out": str(npz_paths[j.name])}) for j in jobs]
@@ -285,21 +295,23 @@ class CatcherTemplate:
         self.path = self.folder / "catcher.blend"
         self.ready = False
 
+    def prepare(self) -> None:
+        """Build and save the template (once)."""
+        if not self.ready:
+            fresh_file()
+            scene_setup.add_catcher(bpy.context, location=(0.0, 0.0, 0.0))
+            bpy.ops.wm.save_as_mainfile(filepath=str(self.path), copy=True, check_existing=False)
+            self.ready = True
+
     def open(self, context) -> "scene_setup.CatcherObjects":
         """A file with only the catcher, its thrower and target; returns them (the armature is active)."""
-        if self.ready:
-            bpy.ops.wm.open_mainfile(filepath=str(self.path), load_ui=False)
-            context = bpy.context
-            settings = context.scene.catch_motion
-            arm = context.view_layer.objects.active
-            return scene_setup.CatcherObjects(arm, bpy.data.objects[f"{arm.name} Mannequin"], settings.thrower,
-                                              settings.target)
-        fresh_file()
-        objs = scene_setup.add_catcher(bpy.context, location=(0.0, 0.0, 0.0))
-        self.path.unlink(missing_ok=True)
-        bpy.ops.wm.save_as_mainfile(filepath=str(self.path), copy=True, check_existing=False)
-        self.ready = True
-        return objs
+        self.prepare()
+        bpy.ops.wm.open_mainfile(filepath=str(self.path), load_ui=False)
+        context = bpy.context
+        settings = context.scene.catch_motion
+        arm = context.view_layer.objects.active
+        return scene_setup.CatcherObjects(arm, bpy.data.objects[f"{arm.name} Mannequin"], settings.thrower,
+                                          settings.target)
 
     def remove(self) -> None:
         import shutil
@@ -537,7 +549,11 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions, *, after_bake=None) -> Ba
 
 
 def _run_todo(todo, npz, layout, opts, after_bake, template, records) -> None:
-    for k, (job, result, error) in enumerate(simulate_all(todo, npz, fps=opts.fps, workers=opts.jobs), 1):
+    pool = start_pool(todo, opts.jobs)
+    if todo and not opts.single_file:
+        template.prepare()                      # while the workers start
+    for k, (job, result, error) in enumerate(simulate_all(todo, npz, fps=opts.fps, workers=opts.jobs, pool=pool),
+                                             1):
         record = {"name": job.name, "seed": job.seed, **job.info, "throw": job.throw.to_dict(),
                   "strategy_requested": job.strategy, "settings": settings_of(job, opts)}
         if error is None:

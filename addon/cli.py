@@ -447,6 +447,22 @@ def _cpu_seconds() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
+_BURN = "import time\nt = time.perf_counter()\ns = 0\nfor i in range(4_000_000): s += i\nprint(time.perf_counter() - t)"
+
+
+def parallel_capacity(k: int = 2) -> float:
+    """How many of ``k`` CPU-bound processes run at full speed side by side right now (k on an idle
+    machine with k free cores, about 1 when other work takes the rest): k * t(alone) / t(k together)."""
+    import subprocess
+
+    def burn(n):
+        procs = [subprocess.Popen([sys.executable, "-c", _BURN], stdout=subprocess.PIPE, text=True) for _ in range(n)]
+        return max(float(p.communicate()[0]) for p in procs)
+
+    alone = burn(1)
+    return round(k * alone / burn(k), 2)
+
+
 def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
     """Takes per minute of ``batch --count N`` (no rendering) with each number of workers. Also the CPU
     seconds used (this process and its workers) and the load average, since a busy machine skews the
@@ -454,6 +470,7 @@ def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
     out = {"count": count, "cpus": os.cpu_count(), "render": False}
     if hasattr(os, "getloadavg"):
         out["load_average_before"] = round(os.getloadavg()[0], 2)
+    out["parallel_capacity_2"] = parallel_capacity(2)
     for jobs in jobs_list:
         tmp = Path(tempfile.mkdtemp(prefix="catch_bench_"))
         try:
@@ -537,7 +554,7 @@ def parser() -> argparse.ArgumentParser:
     be = sub.add_parser("bench", help="time of one generate; batch takes per minute")
     be.add_argument("--json", action="store_true", help="(always) print one JSON line")
     be.add_argument("--repeat", type=_positive_int, default=3)
-    be.add_argument("--batch-count", type=_nonneg_int, default=12, help="takes per bench-batch run (0: skip)")
+    be.add_argument("--batch-count", type=_nonneg_int, default=24, help="takes per bench-batch run (0: skip)")
     be.set_defaults(run=cmd_bench)
 
     for name, fn, text in (("eval", cmd_eval, "python -m sim_core eval ... (the standard suite's rates)"),
