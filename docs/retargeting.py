@@ -1,0 +1,175 @@
+"""Make the figure of docs/retargeting.md: a catch retargeted onto a Rigify character, as a strip of
+Workbench renders (bpy module).
+
+    .venv/bin/python docs/retargeting.py [--out docs/img/retarget_rigify_strip.png]
+
+A Rigify rig is generated from Blender's human metarig; a plain mannequin (one capsule per deform bone,
+weighted to it) stands in for a character mesh. The throw is placed in the rig's catcher frame and the
+catch is made with the panel's operator (``catch_motion.generate``), exactly as an animator would; the
+stage and camera come from ``addon/render.py``. Prints one JSON line (take, outcome, frames rendered).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = "bl_ext.dev.catch_motion"
+FACE = ("eye", "lid", "brow", "ear", "nose", "lip", "cheek", "jaw", "chin", "tongue", "teeth", "forehead",
+        "temple", "breast")
+
+
+def _setup_bpy():
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="catch_motion_docs_"))
+    import bpy  # noqa: I001  (bpy first: it puts addon_utils on the path)
+    import addon_utils
+
+    repo = tempfile.mkdtemp(prefix="catch_motion_repo_")
+    os.symlink(ROOT, os.path.join(repo, "catch_motion"))
+    bpy.context.preferences.extensions.repos.new(name="dev", module="dev", custom_directory=repo, source='USER')
+    addon_utils.enable("rigify", default_set=True)
+    errors = []
+    addon_utils.enable(PKG, default_set=True, handle_error=errors.append)
+    if errors:
+        raise SystemExit(f"enabling {PKG} failed: {errors}")
+    return bpy
+
+
+def rigify_rig(bpy):
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.object.armature_human_metarig_add()
+    metarig = bpy.context.view_layer.objects.active
+    bpy.ops.pose.rigify_generate()
+    rig = bpy.context.view_layer.objects.active
+    bpy.data.objects.remove(metarig)
+    for coll in bpy.data.collections:            # Rigify's widget shapes stay out of the picture
+        if coll.name.startswith("WGTS"):
+            coll.hide_render = True
+    return rig
+
+
+def mannequin(bpy, rig):
+    """A mesh of capsules along the rig's deform bones (100 % weights), deformed by the rig."""
+    import bmesh
+    from mathutils import Matrix, Vector
+
+    mesh = bpy.data.meshes.new("Mannequin")
+    obj = bpy.data.objects.new("Mannequin", mesh)
+    bm = bmesh.new()
+    deform = bm.verts.layers.deform.verify()
+    for bone in rig.data.bones:
+        if not bone.use_deform or any(k in bone.name for k in FACE) or bone.name.startswith("DEF-palm"):
+            continue
+        head, tail = bone.head_local, bone.tail_local
+        length = (tail - head).length
+        if length < 1e-4:
+            continue
+        if "spine.006" in bone.name:        # the head
+            radius, depth = 0.1, length * 0.6
+        elif "spine" in bone.name:
+            radius, depth = 0.13, length
+        elif "pelvis" in bone.name:
+            radius, depth = 0.09, length
+        elif "f_" in bone.name or "thumb" in bone.name:
+            radius, depth = 0.009, length
+        elif "hand" in bone.name:
+            radius, depth = 0.03, length
+        elif "foot" in bone.name or "toe" in bone.name:
+            radius, depth = 0.04, length
+        elif "shoulder" in bone.name:
+            radius, depth = 0.045, length
+        else:
+            radius, depth = 0.055 if ("thigh" in bone.name or "shin" in bone.name) else 0.04, length
+        group = obj.vertex_groups.new(name=bone.name).index
+        axis = (tail - head).normalized()
+        rot = Vector((0, 0, 1)).rotation_difference(axis).to_matrix().to_4x4()
+        centre = head + axis * (length / 2.0)
+        m = Matrix.Translation(centre) @ rot
+        verts = bmesh.ops.create_cone(bm, cap_ends=True, segments=12, radius1=radius, radius2=radius * 0.85,
+                                      depth=depth, matrix=m)["verts"]
+        verts += bmesh.ops.create_uvsphere(bm, u_segments=12, v_segments=6, radius=radius,
+                                           matrix=Matrix.Translation(head))["verts"]
+        for v in verts:
+            v[deform][group] = 1.0
+    bm.to_mesh(mesh)
+    bm.free()
+    for p in mesh.polygons:
+        p.use_smooth = True
+    mat = bpy.data.materials.new("Mannequin")
+    mat.diffuse_color = (0.55, 0.62, 0.75, 1.0)
+    mesh.materials.append(mat)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.parent = rig
+    obj.modifiers.new("Armature", 'ARMATURE').object = rig
+    return obj
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "docs" / "img" / "retarget_rigify_strip.png"))
+    ap.add_argument("--arrival", type=float, nargs=3, default=(-0.35, 0.0, 1.3),
+                    help="arrival point of the throw in the rig's catcher frame (m)")
+    args = ap.parse_args(argv)
+    bpy = _setup_bpy()
+    from mathutils import Matrix, Vector
+
+    apply = importlib.import_module(PKG + ".addon.retarget.apply")
+    ui = importlib.import_module(PKG + ".addon.retarget.ui")
+    render = importlib.import_module(PKG + ".addon.render")
+    episode = importlib.import_module(PKG + ".sim_core.episode")
+    scene_setup = importlib.import_module(PKG + ".addon.scene_setup")
+
+    rig = rigify_rig(bpy)
+    mannequin(bpy, rig)
+    context = bpy.context
+    scene = context.scene
+    scene.render.fps = 30
+    _, bones, _ = ui.resolve(rig)
+    frame = apply.catcher_frame(rig, bones)
+    for name, p in (("Thrower", (0.0, -6.0, 1.7)), ("Target", args.arrival)):
+        e = bpy.data.objects.new(name, None)
+        e.location = frame @ Vector(p)
+        scene.collection.objects.link(e)
+        setattr(scene.catch_motion, name.lower(), e)
+    scene.catch_motion.flight_time = 1.0
+    context.view_layer.objects.active = rig
+    assert bpy.ops.catch_motion.generate() == {'FINISHED'}
+    info = json.loads(rig.animation_data.action["catch_motion_result"])
+
+    # The same simulation again (deterministic) for the stage's framing.
+    request = scene_setup.request_from_settings(context, rig, frame=frame)
+    result = episode.simulate(request.throw, request.config, seed=request.seed)
+    scale = info["retarget"]["root_scale"]
+    framer = bpy.data.objects.new("Catch Frame (scaled)", None)
+    scene.collection.objects.link(framer)
+    framer.matrix_world = frame @ Matrix.Diagonal((scale, scale, scale, 1.0))
+    unit = bpy.data.objects.new("Catch Frame", None)
+    scene.collection.objects.link(unit)
+    unit.matrix_world = frame
+    context.view_layer.update()
+    stage = render.setup_stage(scene, framer, result, resolution=(480, 640), caption=True, trail=False, span=0.9)
+    render.ball_trail(scene, unit, result, end_frame=result.catch_frame)
+
+    start = scene.frame_start
+    catch = info["catch_frame"]
+    reach = start + int(round(next(p["start"] for p in result.phases if p["phase"] == "reaching") * result.fps))
+    frames = [start, reach, (reach + catch) // 2, catch - 3, catch, min(catch + 12, scene.frame_end)]
+    labels = {start: "throw", reach: "reaching", catch: "catch"}
+    tmp = Path(tempfile.mkdtemp(prefix="catch_motion_strip_"))
+    paths = render.render_frames(scene, frames, tmp, stage=stage,
+                                 caption=lambda f: f"frame {f}" + (f"  {labels[f]}" if f in labels else ""))
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    render.strip_image(paths, args.out)
+    print(json.dumps({"take": info["take"], "outcome": info["outcome"], "strategy": info["strategy"],
+                      "catch_frame": catch, "frames": frames, "root_scale": scale, "out": args.out}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
