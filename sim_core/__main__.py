@@ -19,6 +19,7 @@ from .config import CatchConfig
 from .episode import Episode, simulate, standing_state
 from .evaluate import evaluate, print_progress
 from .model import BallSpec
+from .policy import load_policy
 from .throws import TIERS, ThrowError, ThrowSpec, suite_throw
 from .walking import evaluate_walks, push_survey, walk_to
 
@@ -57,13 +58,26 @@ def throw_from_args(a: argparse.Namespace) -> ThrowSpec:
 
 
 def config_from_args(a: argparse.Namespace) -> CatchConfig:
-    return CatchConfig(fps=a.fps, strategy=a.strategy, f_max=a.f_max)
+    return CatchConfig(fps=a.fps, strategy=a.strategy, f_max=a.f_max, schedule=a.schedule, policy=a.policy)
+
+
+def add_schedule_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--schedule", default=CatchConfig.schedule, choices=("fixed", "policy"),
+                   help="phase timing: the learned policy or the fixed thresholds of gains.toml")
+    p.add_argument("--policy", default="", metavar="PATH",
+                   help="policy .npz for --schedule policy (default: rigs/policies/default.npz)")
+
+
+def check_schedule(config: CatchConfig) -> str:
+    """The name of the schedule ``config`` asks for; a bad policy file raises ValueError naming it."""
+    return load_policy(config.policy).name if config.schedule == "policy" else "fixed"
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--strategy", default="auto", choices=("auto", "left", "right", "both"))
     p.add_argument("--fps", type=float, default=30.0, help="output frame rate")
     p.add_argument("--f-max", type=float, default=CatchConfig.f_max, help="N, hand force limit of the give")
+    add_schedule_args(p)
 
 
 def cmd_catch(a) -> tuple[dict, int]:
@@ -81,10 +95,26 @@ def cmd_eval(a) -> tuple[dict, int]:
     if a.n < 1:
         raise ValueError("--n must be at least 1")
     tiers = tuple(a.tier) if a.tier else TIERS
-    out = evaluate(a.n, a.seed, tiers, CatchConfig(strategy=a.strategy), jobs=a.jobs,
-                   progress=None if a.quiet else print_progress)
-    out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "schedule": "fixed"})
+    config = CatchConfig(strategy=a.strategy, schedule=a.schedule, policy=a.policy)
+    name = check_schedule(config)
+    out = evaluate(a.n, a.seed, tiers, config, jobs=a.jobs, progress=None if a.quiet else print_progress)
+    out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "schedule": a.schedule, "policy": name})
     return out, 0
+
+
+def cmd_train(a) -> tuple[dict, int]:
+    """Train the timing policy (sim_core.train) and write it; progress on stderr."""
+    from .train import TrainOptions, print_progress as train_progress, train
+    if a.jobs not in (1, 2):
+        raise ValueError(f"--jobs {a.jobs} must be 1 or 2 (the result does not depend on it)")
+    result = train(a.episodes, a.seed, a.out, progress=None if a.quiet else train_progress, jobs=a.jobs,
+                   options=TrainOptions(shaping=a.shaping))
+    print(f"wrote {a.out}", file=sys.stderr)
+    if a.log:
+        with open(a.log, "w") as f:
+            json.dump({"summary": result.summary, "history": result.history}, f)
+        print(f"wrote {a.log}", file=sys.stderr)
+    return result.summary, 0
 
 
 def cmd_stand(a) -> tuple[dict, int]:
@@ -170,7 +200,18 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--strategy", default="auto", choices=("auto", "left", "right", "both"))
     e.add_argument("--jobs", type=int, default=1, help="worker processes")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_schedule_args(e)
     e.set_defaults(run=cmd_eval)
+
+    t = sub.add_parser("train", help="train the timing policy (actor-critic) on training throws")
+    t.add_argument("--episodes", type=int, default=600)
+    t.add_argument("--seed", type=int, default=0, help="suite seed of the training throws and exploration")
+    t.add_argument("--out", required=True, help="policy file to write (.npz)")
+    t.add_argument("--jobs", type=int, default=2, help="worker processes, 1 or 2")
+    t.add_argument("--shaping", default="none", choices=("none", "potential"), help="reward shaping (docs/policy.md)")
+    t.add_argument("--log", help="also write the learning curve (per-episode JSON) here")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(run=cmd_train)
 
     s = sub.add_parser("stand", help="stand still (optionally pushed) and report balance")
     s.add_argument("--seconds", type=float, default=10.0)
@@ -193,7 +234,7 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--repeat", type=int, default=5)
     b.set_defaults(run=cmd_bench)
 
-    for q in (c, e, s, w, b):
+    for q in (c, e, t, s, w, b):
         q.add_argument("--json", action="store_true", help="print the result as one JSON line (always done)")
     return p
 

@@ -177,6 +177,9 @@ class Episode:
         """One controller tick: phase decisions, then the skills' torques."""
         L, d = self.layout, self.data
         command = Command()
+        if self.plan.step is not None and t >= self.reaction:
+            command.step_to = self.plan.step
+            command.com = self.plan.interception_com
         if self.sides and t >= self.reaction:
             if self.give is None:
                 t_ball = self.plan.interception_time - t

@@ -31,9 +31,9 @@ class Gait:
     """Gait parameters (rigs/catcher/gains.toml [walk]).
 
     step_time s, step_height m, stance_width m (between the feet), speed m/s (largest walking speed),
-    speed_gain 1/s (desired speed per metre to go), placement_gain and lateral_gain (scale the
-    inverted-pendulum step forward and sideways),
-    velocity_lead s (how far the landing point leads the desired velocity), swing_lead (how far ahead
+    speed_gain 1/s (desired speed per metre to go), feedback_forward and feedback_lateral s (the
+    landing point moves by these times the velocity error v - v_desired, forward and sideways, on top of
+    the inverted-pendulum step: placed farther to slow down, nearer to speed up), swing_lead (how far ahead
     on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), com_kd N s/m (stance COM
     velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
     the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
@@ -47,9 +47,8 @@ class Gait:
     stance_width: float = 0.18
     speed: float = 0.7
     speed_gain: float = 1.2
-    placement_gain: float = 1.0
-    lateral_gain: float = 1.4
-    velocity_lead: float = 0.12
+    feedback_forward: float = 0.1
+    feedback_lateral: float = 0.1
     swing_lead: float = 0.1
     com_kd: float = 150.0
     com_kp: float = 1500.0
@@ -121,6 +120,7 @@ class Stepper:
         self.phi = 0.0
         self.lift_off = None
         self.planned = None
+        self.fixed_landing = None      # (3,) m: a landing point given by a command (a lunge), not planned
         self.steps = 0
         L = layout
         self.hinge = {s: {k: L.index(h) for k, h in (("hip_x", f"hip.{s}_x"), ("hip_y", f"hip.{s}_y"),
@@ -148,16 +148,16 @@ class Stepper:
 
     def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,
                 swing: str) -> np.ndarray:
-        """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement of the
-        velocity error ahead of the COM, plus the desired velocity's lead, plus half the stance width
-        to the swing leg's side (all in the heading frame)."""
+        """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement (Eq. 3.5)
+        of the COM velocity, plus feedback on the velocity error, plus half the stance width to the swing
+        leg's side (all in the heading frame)."""
         g = self.gait
         frame = heading_frame(yaw)
         v = frame.T @ com_vel[:2]                       # (forward, left) m/s
         vd = frame.T @ v_des
         h = max(com[2], 0.5)
         step = np.array([inverted_pendulum_step(v[0], h), inverted_pendulum_step(v[1], h)])
-        step = np.array([g.placement_gain, g.lateral_gain]) * step + g.velocity_lead * vd
+        step += np.array([g.feedback_forward, g.feedback_lateral]) * (v - vd)
         step[1] += (0.5 if swing == "L" else -0.5) * g.stance_width
         step = np.clip(step, [-0.45, -0.5], [0.55, 0.5])
         if swing == "L":

@@ -39,13 +39,17 @@ EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
 PALM_HALF_THICKNESS = 0.025   # m, the hand box's half thickness (rigs/catcher/catcher.xml)
 TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's surface so it cannot slip between
 STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
+LUNGE_SHIFTS = (0.12, 0.2, 0.28)   # m, sideways body shifts a lunge may aim for, tried smallest first
+LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
+LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
 
 
 @dataclass(frozen=True)
 class Plan:
     """The plan of one catch. strategy "left" | "right" | "both"; interception_point (3,) m (ball centre
     at interception); interception_time s after release; interception_com (3,) m; hands: side -> palm
-    target (3,) m at interception; normals: side -> the way that palm faces (3,); declined and reason."""
+    target (3,) m at interception; normals: side -> the way that palm faces (3,); step: (side, (2,) m)
+    a lunge step to take first, or None; declined and reason."""
 
     strategy: str
     interception_point: np.ndarray
@@ -55,6 +59,7 @@ class Plan:
     declined: bool = False
     reason: str = ""
     normals: dict | None = None
+    step: tuple | None = None
 
 
 def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
@@ -74,19 +79,59 @@ def sides_of(strategy: str) -> tuple[str, ...]:
 
 def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float = 1.0,
          beta: float = 0.15) -> Plan:
-    """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring)."""
+    """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring). If no
+    point of the path can be reached standing, a lunge (one side step, then leaning over the wide
+    stance) moves the shoulders sideways by up to the largest of LUNGE_SHIFTS, when there is time."""
     strategy = choose_strategy(throw, config.strategy)
     t_plane = throw.time_at_plane(0.0)
     t_end = min(t_plane + 0.15, config.max_time) if math.isfinite(t_plane) else config.max_time
     times = np.arange(EARLIEST, max(t_end, EARLIEST) + 1e-9, 0.005)
     path = throw.position(times)
+    if times.size == 0 or t_end <= EARLIEST:
+        reason = f"the ball arrives {t_end:.2f} s after release, too soon to react (at least {EARLIEST} s)"
+        return Plan(strategy, throw.position(t_end), float(t_end), STANDING_COM.copy(), {}, True, reason)
+    x_pass = float(throw.position(t_plane if math.isfinite(t_plane) else 1.0)[0])
+    lateral = np.array([1.0 if x_pass > 0 else -1.0, 0.0, 0.0])
+    shifts = [0.0] + ([] if strategy == "both" else list(LUNGE_SHIFTS))
+    for shift in shifts:
+        ok, checks, dist, comfort = reachable(path, strategy, shift * lateral)
+        if shift > 0:
+            ok &= times >= LUNGE_READY
+        if ok.any():
+            break
+    else:
+        ok, checks, dist, _ = reachable(path, strategy, np.zeros(3))
+        i = int(np.argmin(dist))
+        why = [name for name, passed in checks.items() if not passed[i]]
+        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), standing or with "
+                  f"a {max(shifts):.2f} m lunge: where it comes nearest, at {path[i].round(2).tolist()} m, "
+                  f"it is {' and '.join(why)}")
+        return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
+    energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
+    energy[~ok] = np.inf
+    i = int(np.argmin(energy))
+    point = path[i]
+    step = None
+    if shift > 0:
+        side = sides_of(strategy)[0]
+        foot = np.array([0.09 if side == "L" else -0.09, -0.04])
+        step = (side, foot + LUNGE_FOOT_RATIO * shift * lateral[:2])
+    return Plan(strategy, point, float(times[i]), STANDING_COM + shift * lateral,
+                palm_targets(strategy, point, throw, times[i]), normals=palm_normals(strategy, throw, times[i]),
+                step=step)
+
+
+def reachable(path: np.ndarray, strategy: str, shift: np.ndarray):
+    """Which points of ``path`` (n, 3) m the hand(s) of ``strategy`` can reach with the body moved by
+    ``shift`` (3,) m: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m, comfortable
+    hand point (3,) m)."""
     if strategy == "both":
-        anchor, comfort, reach = BOTH_ANCHOR, BOTH_CENTRE, BOTH_REACH
+        anchor, comfort, reach = BOTH_ANCHOR + shift, BOTH_CENTRE + shift, BOTH_REACH
     else:
         side = sides_of(strategy)[0]
-        anchor, comfort, reach = SHOULDER[side], SHOULDER[side] + COMFORT, REACH
+        anchor, comfort, reach = SHOULDER[side] + shift, SHOULDER[side] + COMFORT + shift, REACH
     dist = np.linalg.norm(path - anchor, axis=1)
-    beside_or_above = (np.abs(path[:, 0]) > 0.3) | (path[:, 2] > 1.75)
+    beside_or_above = (np.abs(path[:, 0] - shift[0]) > 0.3) | (path[:, 2] > 1.75)
     in_front = (path[:, 1] <= FRONT) | (beside_or_above & (path[:, 1] <= 0.0))
     checks = {
         "beyond the arm's reach": dist <= reach,
@@ -95,23 +140,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         "too low": path[:, 2] >= HEIGHT_LIMITS[0],
         "too high": path[:, 2] <= HEIGHT_LIMITS[1],
     }
-    ok = np.logical_and.reduce(list(checks.values()))
-    standing_com = STANDING_COM.copy()
-    if not ok.any():
-        if times.size == 0 or t_end <= EARLIEST:
-            reason = f"the ball arrives {t_end:.2f} s after release, too soon to react (at least {EARLIEST} s)"
-            return Plan(strategy, throw.position(t_end), float(t_end), standing_com, {}, True, reason)
-        i = int(np.argmin(dist))
-        why = [name for name, passed in checks.items() if not passed[i]]
-        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s) standing: where it "
-                  f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
-        return Plan(strategy, path[i], float(times[i]), standing_com, {}, True, reason)
-    energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
-    energy[~ok] = np.inf
-    i = int(np.argmin(energy))
-    point = path[i]
-    return Plan(strategy, point, float(times[i]), standing_com, palm_targets(strategy, point, throw, times[i]),
-                normals=palm_normals(strategy, throw, times[i]))
+    return np.logical_and.reduce(list(checks.values())), checks, dist, comfort
 
 
 def palm_normals(strategy: str, throw: ThrowSpec, t: float) -> dict:

@@ -43,6 +43,8 @@ DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "rigs" / "policies" / 
 DECISION_INTERVAL = 0.040            # s between decisions (5 controller ticks of 8 ms)
 DECIDING = ("ready", "reaching")      # phases in which the policy chooses stay / move on
 STATE_NAMES = ("d_ball", "t_ball", "d_hand", "d_com")
+GREEDY = ("median", "argmax")        # deterministic decision rules (see PolicySchedule)
+MEDIAN = math.log(0.5)
 
 T_CENTRES = np.linspace(0.0, 1.4, 8)      # s, t_ball
 HAND_CENTRES = np.linspace(0.0, 0.6, 5)   # m, d_hand
@@ -237,18 +239,24 @@ class PolicySchedule:
 
     full_state = True    # Episode passes d_ball and t as keywords to schedules that say so
 
-    def __init__(self, policy: Policy, rng: np.random.Generator | None = None, record: bool = False):
-        self.policy, self.rng, self.record = policy, rng, record
+    def __init__(self, policy: Policy, rng: np.random.Generator | None = None, record: bool = False,
+                 greedy: str = "median"):
+        if greedy not in GREEDY:
+            raise ValueError(f"greedy {greedy!r} must be one of {', '.join(GREEDY)}")
+        self.policy, self.rng, self.record, self.greedy = policy, rng, record, greedy
         self.name = policy.name
         self.log: list[tuple[float, int, tuple, bool]] = []
         self._next_t = None
         self._last_t = None
+        self._phase = None
+        self._stay_log = 0.0         # log P(still in this phase) under the stochastic policy
 
     def due(self, t: float) -> bool:
         """Whether a decision is due at time ``t`` s: the first call, then every DECISION_INTERVAL.
         Time going backwards means a new episode, and restarts the clock."""
         if self._last_t is None or t < self._last_t:
             self._next_t = t
+            self._phase = None
         self._last_t = t
         if t + 1e-9 < self._next_t:
             return False
@@ -268,7 +276,15 @@ class PolicySchedule:
             return False
         state = (float(d_ball), float(t_ball), float(d_hand), float(d_com))
         h = self.policy.preference(phase, features(state))
-        moved = bool(h > 0.0) if self.rng is None else bool(self.rng.random() < sigmoid(h))
+        if phase != self._phase:
+            self._phase, self._stay_log = phase, 0.0
+        if self.rng is not None:
+            moved = bool(self.rng.random() < sigmoid(h))
+        elif self.greedy == "argmax":
+            moved = bool(h > 0.0)
+        else:
+            self._stay_log += math.log1p(-sigmoid(h)) if h < 30 else -30.0
+            moved = bool(self._stay_log <= MEDIAN)
         if self.record:
             self.log.append((float(t) if t is not None else math.nan, DECIDING.index(phase), state, moved))
         return moved

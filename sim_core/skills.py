@@ -59,6 +59,8 @@ class Command:
     None for the standing gains. hands: side -> HandTarget for the hands that reach; others rest.
     walk_to: (2,) m where the COM should end up (None: stay); the character steps there and stands.
     heading: rad, the facing to end with (0 faces -Y; None keeps the present one).
+    step_to: (side, (2,) m): one step of that foot to that point, then stand (a lunge to reach farther);
+    taken once per WholeBody.
     """
 
     com: np.ndarray | None = None
@@ -67,6 +69,7 @@ class Command:
     hands: dict = field(default_factory=dict)
     walk_to: np.ndarray | None = None
     heading: float | None = None
+    step_to: tuple | None = None
 
 
 class WholeBody:
@@ -90,6 +93,9 @@ class WholeBody:
         self.gait = Gait(**self.gains.get("walk", {}))
         self.stepper = Stepper(layout, self.gait)
         self.target_yaw = None
+        self.stepped = False               # the one step_to of this WholeBody has been taken
+        self.lunge_legs = None             # leg angles (12,) rad and COM height m held after that step
+        self.lunge_height = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
@@ -136,7 +142,8 @@ class WholeBody:
         yaw_err = (self.target_yaw - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
         to_go = np.zeros(2) if command.walk_to is None else np.asarray(command.walk_to, float) - kin.com[:2]
         speed = float(np.linalg.norm(kin.com_vel[:2]))
-        turning = abs(yaw_err) > math.radians(8)
+        asked = command.walk_to is not None or command.heading is not None
+        turning = asked and abs(yaw_err) > math.radians(8)     # standing corrects small turns in place
         if st.state == "double":    # a target the COM can reach by leaning over the feet needs no step
             need_walk = turning or (command.walk_to is not None and float(np.linalg.norm(to_go)) > gait.arrive
                                     and not self.inside_feet(data, command.walk_to, margin=-0.04))
@@ -150,6 +157,12 @@ class WholeBody:
             v_des *= gait.speed / n
         walking = {"v": v_des, "yaw": self.yaw(data) + float(np.clip(yaw_err, -0.5, 0.5))}
         if st.state == "double":
+            if command.step_to is not None and not self.stepped:
+                side, landing = command.step_to
+                st.start(t, {"L": "R", "R": "L"}[side], data.xpos[self.layout.foot[side]])
+                st.fixed_landing = np.array([landing[0], landing[1], 0.0])
+                self.stepped = True
+                return walking
             if not (need_walk or need_balance):
                 return None
             left = heading_frame(self.yaw(data)).T @ (v_des if need_walk else kin.com_vel[:2])
@@ -158,7 +171,11 @@ class WholeBody:
             return walking
         swing = st.swing
         if st.update(t, self.foot_down(data, swing)):
-            if need_walk or need_balance or speed > gait.stop_speed:
+            lunge, st.fixed_landing = st.fixed_landing is not None, None
+            if lunge:      # stand in the wide stance as landed, at the height of the landing
+                self.lunge_legs = kin.q[self.mask["legs"] > 0].copy()
+                self.lunge_height = float(kin.com[2])
+            if not lunge and (need_walk or need_balance or speed > gait.stop_speed):
                 st.start(t, swing, data.xpos[self.layout.foot[st.state]])
             else:
                 st.state = "double"
@@ -197,9 +214,12 @@ class WholeBody:
             goal = mid[:2]
             if command.walk_to is not None and self.inside_feet(data, command.walk_to, margin=-0.04):
                 goal = np.asarray(command.walk_to, float)       # lean the COM over to the walk's target
-            target = np.array([goal[0], goal[1], self.standing_com_height or kin.com[2]])
+            target = np.array([goal[0], goal[1], self.lunge_height or self.standing_com_height or kin.com[2]])
         else:
-            target = np.asarray(command.com, float)
+            target = np.asarray(command.com, float).copy()
+            if not self.inside_feet(data, target[:2], margin=-0.04):
+                mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
+                target[:2] = mid[:2]          # a COM target outside the feet would topple the catcher
         kp = stand["com_kp"] if command.com_kp is None else command.com_kp
         kd = stand["com_kd"] if command.com_kd is None else command.com_kd
         force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
@@ -221,7 +241,9 @@ class WholeBody:
         stance, swing = st.state, st.swing
         h_st, h_sw = st.hinge[stance], st.hinge[swing]
         # swing leg: where to land, where the ankle is on its path, angles by IK
-        if st.phi < FREEZE_LANDING or st.planned is None:   # late in the swing the landing point is kept,
+        if st.fixed_landing is not None:
+            st.planned = st.fixed_landing
+        elif st.phi < FREEZE_LANDING or st.planned is None:  # late in the swing the landing point is kept,
             st.planned = st.landing(kin.com, kin.com_vel, walking["v"], walking["yaw"], swing)  # so the foot
         landing = st.planned                                                                    # sets down still
         ankle = st.swing_target(landing)
@@ -282,6 +304,8 @@ class WholeBody:
         walking = self.walk_state(data, command)
         if self.stepper.state == "double":
             tau += self.double_stance(data, command, walking)
+            if self.lunge_legs is not None:
+                q_des[self.mask["legs"] > 0] = self.lunge_legs
         else:
             tau += self.single_stance(data, walking, q_des)
 
