@@ -7,6 +7,8 @@ data is created, so a cancelled operator leaves the file as it was.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import bpy
 
 from . import bake, preview, scene_setup
@@ -15,6 +17,35 @@ from .scene_setup import describe_error
 
 def _active(context):
     return context.view_layer.objects.active
+
+
+@dataclass(frozen=True)
+class RetargetTarget:
+    """How a foreign rig is baked: preset key, bones body -> rig bone, preset properties, the rig's
+    catcher frame (world Matrix), retarget options and key tolerance."""
+
+    key: str
+    bones: dict
+    properties: dict
+    frame: object
+    options: object
+    key_tolerance: float
+
+
+def catch_request(context):
+    """(armature, CatchRequest, RetargetTarget or None) for the active armature: the bundled rig is the
+    catcher itself (None); any other armature is retargeted through its preset. Raises ValueError with a
+    user message (missing bones included) before anything is created."""
+    armature = scene_setup.check_armature(_active(context), require_bones=False)
+    if scene_setup.is_bundled_rig(armature):
+        return armature, scene_setup.request_from_settings(context, armature), None
+    from .retarget import apply, ui
+    key, bones, props = ui.resolve(armature)
+    options, tolerance = ui.options_of(armature)
+    context.view_layer.update()
+    frame = apply.catcher_frame(armature, bones)
+    request = scene_setup.request_from_settings(context, armature, frame=frame)
+    return armature, request, RetargetTarget(key, bones, props, frame, options, tolerance)
 
 
 def take_summary(take, result) -> str:
@@ -50,14 +81,17 @@ class CATCH_MOTION_OT_preview_throw(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.catch_motion
         try:
-            armature = scene_setup.check_armature(_active(context))
-            request = scene_setup.request_from_settings(context, armature)
+            armature, request, rig = catch_request(context)
             from ..sim_core.planner import plan as plan_throw
             plan = plan_throw(request.throw, request.config)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}
-        preview.draw_preview(armature, request.throw, plan, ball_radius=request.throw.ball.radius)
+        shown = preview.draw_preview(armature, request.throw, plan, ball_radius=request.throw.ball.radius)
+        if rig is not None:                       # a retargeted rig: the catcher frame is not its space
+            inverse = armature.matrix_world.inverted() @ rig.frame
+            for obj in (shown.path, shown.hand, shown.com):
+                obj.matrix_parent_inverse = inverse
         settings.plan_text = preview.plan_summary(plan)
         settings.plan_strategy = "" if plan.declined else plan.strategy
         settings.plan_time = 0.0 if plan.declined else float(plan.interception_time)
@@ -77,28 +111,20 @@ class CATCH_MOTION_OT_generate(bpy.types.Operator):
     def execute(self, context):
         settings = context.scene.catch_motion
         try:
-            armature = scene_setup.check_armature(_active(context), require_bones=False)
-            retargeted = not scene_setup.is_bundled_rig(armature)
-            if retargeted:
-                from .retarget import apply, ui
-                key, bones, props = ui.resolve(armature)
-                options, tolerance = ui.options_of(armature)
-                context.view_layer.update()
-                frame = apply.catcher_frame(armature, bones)
-                request = scene_setup.request_from_settings(context, armature, frame=frame)
-            else:
-                request = scene_setup.request_from_settings(context, armature)
+            armature, request, rig = catch_request(context)
             from ..sim_core.episode import simulate
             result = simulate(request.throw, request.config, seed=request.seed)
             bake.check_result(result)
-            if retargeted:
-                take = apply.bake_retargeted_take(armature, result, bones, preset_key=key, properties=props,
-                                                  scene=context.scene, context=context, frame=frame,
-                                                  options=options, key_tolerance=tolerance)
+            if rig is not None:
+                from .retarget import apply
+                take = apply.bake_retargeted_take(armature, result, rig.bones, preset_key=rig.key,
+                                                  properties=rig.properties, scene=context.scene,
+                                                  context=context, frame=rig.frame, options=rig.options,
+                                                  key_tolerance=rig.key_tolerance)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}
-        if not retargeted:
+        if rig is None:
             take = bake.bake_take(armature, result, scene=context.scene)
         settings.last_result = take_summary(take, result)
         self.report({'INFO'} if result.outcome == "caught" else {'WARNING'}, settings.last_result)

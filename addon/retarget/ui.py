@@ -12,6 +12,7 @@ import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from ...sim_core.model import BODY_NAMES
+from .. import scene_setup
 from ..scene_setup import CatchInputError, describe_error, is_bundled_rig
 from . import presets, solve
 
@@ -181,6 +182,41 @@ class CATCH_MOTION_OT_retarget_save_preset(bpy.types.Operator):
         return {'FINISHED'}
 
 
+class CATCH_MOTION_OT_add_throw_objects(bpy.types.Operator):
+    """Add a thrower and a target for the active rig, placed in its catcher frame as Add Catcher places
+    them (thrower 6 m in front, target beside the right shoulder)"""
+
+    bl_idname = "catch_motion.add_throw_objects"
+    bl_label = "Add Thrower and Target"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        from mathutils import Vector
+
+        from . import apply
+        arm = _foreign_armature(context)
+        try:
+            if arm is None:
+                raise CatchInputError("Select the armature that should catch")
+            if is_bundled_rig(arm):
+                frame = arm.matrix_world
+            else:
+                _, bones, _ = resolve(arm)
+                frame = apply.catcher_frame(arm, bones)
+        except ValueError as e:
+            self.report({'ERROR'}, describe_error(e))
+            return {'CANCELLED'}
+        collection = context.collection or context.scene.collection
+        thrower = scene_setup._empty(scene_setup.THROWER_NAME, frame @ Vector(scene_setup.THROWER_OFFSET),
+                                     'SPHERE', 0.1, collection)
+        target = scene_setup._empty(scene_setup.TARGET_NAME, frame @ Vector(scene_setup.TARGET_OFFSET),
+                                    'PLAIN_AXES', 0.15, collection)
+        settings = context.scene.catch_motion
+        settings.thrower, settings.target = thrower, target
+        self.report({'INFO'}, f"Added '{thrower.name}' and '{target.name}' for '{arm.name}'")
+        return {'FINISHED'}
+
+
 class CATCH_MOTION_UL_retarget_bones(bpy.types.UIList):
     """Rows of the mapping: catcher body | rig bone (searchable in the rig's bones)."""
 
@@ -215,6 +251,9 @@ class CATCH_MOTION_PT_retarget(bpy.types.Panel):
         layout = self.layout
         arm = _foreign_armature(context)
         s = retarget_settings(arm)
+        settings = context.scene.catch_motion
+        if settings.thrower is None or settings.target is None:
+            layout.operator("catch_motion.add_throw_objects", icon='EMPTY_AXIS')
         layout.prop(s, "preset")
         if len(s.bones):
             layout.template_list("CATCH_MOTION_UL_retarget_bones", "", s, "bones", s, "bones_index", rows=6)
@@ -245,6 +284,7 @@ CLASSES = (
     CATCH_MOTION_OT_retarget_load,
     CATCH_MOTION_OT_retarget_clear,
     CATCH_MOTION_OT_retarget_save_preset,
+    CATCH_MOTION_OT_add_throw_objects,
     CATCH_MOTION_UL_retarget_bones,
     CATCH_MOTION_PT_retarget,
 )

@@ -114,7 +114,11 @@ def check_take(context, take, *, hand_bones, foot_bones, mapped):
 
     for body, bone in mapped.items():
         base = f'pose.bones["{bpy.utils.escape_identifier(bone)}"]'
-        rot = [paths.get((f"{base}.rotation_quaternion", k), 0) for k in range(4)]
+        mode = take["armature"].pose.bones[bone].rotation_mode
+        if mode == 'QUATERNION':
+            rot = [paths.get((f"{base}.rotation_quaternion", k), 0) for k in range(4)]
+        else:
+            rot = [paths.get((f"{base}.rotation_euler", k), 0) for k in range(3)]
         assert min(rot) >= 1, f"{bone} ({body}) has no rotation keys"
         if body == "pelvis":
             assert all(paths.get((f"{base}.location", k), 0) >= 1 for k in range(3))
@@ -307,10 +311,17 @@ def test_second_take_keeps_the_first(bpy_session, mixamo_take):
     first = mixamo_take["action"]
     settings = rig.catch_motion_retarget
     settings.reduce_keys, settings.key_tolerance = True, 0.002
+    euler = ("mixamorig1:LeftArm", "mixamorig1:LeftForeArm", "mixamorig1:RightUpLeg")
+    for bone in euler:                                    # as a BVH import leaves them
+        rig.pose.bones[bone].rotation_mode = 'ZXY'
     try:
         take = generate_on(context, rig)
     finally:
         settings.reduce_keys = False
+    paths = keyed_paths(take["action"])
+    for bone in euler:
+        assert (f'pose.bones["{bone}"].rotation_euler', 2) in paths
+        assert (f'pose.bones["{bone}"].rotation_quaternion', 0) not in paths
     assert take["action"] != first and first.name in bpy.data.actions
     full = sum(keyed_paths(first).values())
     reduced = sum(keyed_paths(take["action"]).values())
@@ -319,6 +330,32 @@ def test_second_take_keeps_the_first(bpy_session, mixamo_take):
     mapped = take["info"]["retarget"]["bones"]
     check_take(context, take, hand_bones={"L": "mixamorig1:LeftHand", "R": "mixamorig1:RightHand"},
                foot_bones=("mixamorig1:LeftFoot", "mixamorig1:RightFoot"), mapped=mapped)
+
+
+def test_preview_and_throw_objects_on_a_foreign_rig(bpy_session, catch_addon):
+    """Add Thrower and Target places the empties in the rig's catcher frame; the preview is drawn there."""
+    import importlib
+
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = mixamo_armature(context, location=(-2.0, 3.0, 0.0), yaw_deg=-60.0)
+    apply = importlib.import_module(ADDON_MODULE + ".addon.retarget.apply")
+    ui = importlib.import_module(ADDON_MODULE + ".addon.retarget.ui")
+    frame = apply.catcher_frame(rig, ui.resolve(rig)[1])
+    forward = -np.array(frame.col[1][:3])
+    yaw = math.radians(-60.0)                                # the rig faces its turned -Y
+    assert np.dot(forward, (math.sin(yaw), -math.cos(yaw), 0.0)) > 0.999
+    assert bpy.ops.catch_motion.add_throw_objects() == {'FINISHED'}
+    s = context.scene.catch_motion
+    from mathutils import Vector
+
+    assert (s.thrower.location - frame @ Vector((0.0, -6.0, 1.6))).length < 1e-4
+    assert bpy.ops.catch_motion.preview_throw() == {'FINISHED'}
+    path = bpy.data.objects["Catch Preview Path"]
+    context.view_layer.update()
+    first = path.matrix_world @ Vector(path.data.splines[0].points[0].co[:3])
+    assert (first - s.thrower.location).length < 1e-3
 
 
 # ---- refused rigs ------------------------------------------------------------------------------------
