@@ -65,6 +65,8 @@ class TakeJob:
     info: dict = field(default_factory=dict)
     arrival: tuple | None = None
     flight_time: float | None = None
+    schedule: str = "fixed"          # phase timing: "fixed" thresholds or the learned "policy"
+    policy: str = ""                 # policy .npz for schedule "policy" ("" = the bundled default)
 
 
 def suite_take_name(seed: int, index: int, tiers=TIERS) -> str:
@@ -149,7 +151,7 @@ class BatchOptions:
 # ---- simulation: in this process or in worker processes -------------------------------------------
 
 def _config(job: TakeJob, fps: int) -> CatchConfig:
-    return CatchConfig(fps=float(fps), strategy=job.strategy)
+    return CatchConfig(fps=float(fps), strategy=job.strategy, schedule=job.schedule, policy=job.policy)
 
 
 class WorkerPool:
@@ -422,6 +424,7 @@ def _jsonable(o):
 def settings_of(job: TakeJob, opts: BatchOptions) -> dict:
     """What a finished take must match to be skipped by --resume."""
     return {"throw": job.throw.to_dict(), "seed": job.seed, "strategy": job.strategy, "fps": opts.fps,
+            "schedule": job.schedule, "policy": job.policy,
             "render": opts.render.to_dict() if opts.render else None, "single_file": opts.single_file}
 
 

@@ -170,6 +170,10 @@ def _add_sim(p, *, seed_help="simulation seed") -> None:
     p.add_argument("--strategy", type=str.lower, default="auto", choices=STRATEGIES, help="hand(s) that catch")
     p.add_argument("--seed", type=_nonneg_int, default=0, help=seed_help)
     p.add_argument("--fps", type=_fps, default=30, help="frames/s of the take")
+    p.add_argument("--schedule", type=str.lower, default="fixed", choices=("fixed", "policy"),
+                   help="phase timing: fixed thresholds or the learned timing policy")
+    p.add_argument("--policy", default="", metavar="PATH",
+                   help="policy .npz for --schedule policy (default: the bundled one)")
 
 
 def _add_render(p, *, default_res="640x360") -> None:
@@ -221,6 +225,21 @@ def _job_from_args(a, name: str) -> batch.TakeJob:
                          arrival=tuple(arrival), flight_time=float(flight))
 
 
+def _with_schedule(jobs: list, a) -> list:
+    """``jobs`` with the --schedule/--policy of ``a``; a bad policy file is a usage error (exit 2)."""
+    import dataclasses
+    if a.policy and a.schedule != "policy":
+        raise UsageError("--policy needs --schedule policy")
+    policy = str(Path(a.policy).resolve()) if a.policy else ""
+    if a.schedule == "policy":
+        try:
+            from ..sim_core.policy import load_policy
+        except ImportError:
+            raise UsageError("--schedule policy: this version of sim_core has no timing policy") from None
+        load_policy(policy)                     # ValueError naming the file if it is missing or bad
+    return [dataclasses.replace(j, schedule=a.schedule, policy=policy) for j in jobs]
+
+
 def _check_name(name: str) -> str:
     if not name or any(c in name for c in '/\\:*?"<>|') or name.startswith("."):
         raise argparse.ArgumentTypeError(f"{name!r} is not a usable file name")
@@ -239,7 +258,7 @@ def _batch_json(report: batch.BatchReport, opts: batch.BatchOptions, command: st
 # ---- commands -------------------------------------------------------------------------------------
 
 def cmd_generate(a) -> int:
-    job = _job_from_args(a, a.name)
+    job = _with_schedule([_job_from_args(a, a.name)], a)[0]
     opts = batch.BatchOptions(out=Path(a.out), fps=a.fps, render=_render_opts(a), jobs=1, summary_name=None,
                               command="generate", flat=True)
     report = batch.run_batch([job], opts)
@@ -270,6 +289,7 @@ def cmd_batch(a) -> int:
     else:
         indices = range(a.count) if a.count is not None else a.seeds
         jobs = batch.suite_jobs(a.seed, indices, tiers=tiers, strategy=a.strategy)
+    jobs = _with_schedule(jobs, a)
     opts = batch.BatchOptions(out=Path(a.out), fps=a.fps, render=_render_opts(a), single_file=a.single_file,
                               blend_name=a.blend_name, resume=a.resume, jobs=a.jobs, summary_name=a.summary)
     batch.check_writable(opts.out)
@@ -307,10 +327,10 @@ def cmd_demo(a) -> int:
     throw, arrival = default_throw()
     job = batch.TakeJob(name="demo", throw=throw, seed=a.seed, strategy=a.strategy, arrival=arrival,
                         flight_time=DEFAULT_FLIGHT)
+    job = _with_schedule([job], a)[0]
     from ..sim_core.episode import simulate
-    from ..sim_core.config import CatchConfig
     t0 = time.perf_counter()
-    result = simulate(throw, CatchConfig(fps=float(a.fps), strategy=a.strategy), seed=a.seed)
+    result = simulate(throw, batch._config(job, a.fps), seed=a.seed)
     log(f"demo: simulated {result.times[-1]:.2f} s in {time.perf_counter() - t0:.2f} s: {result.outcome}")
     batch.fresh_file()
     context = bpy.context
@@ -367,8 +387,10 @@ def cmd_sweep(a) -> int:
         for z in (zs[0], zs[-1]):
             ThrowSpec.aimed(a.release, (x, a.depth, z), a.flight_time)
     t0 = time.perf_counter()
+    sched = _with_schedule([batch.TakeJob(name="x", throw=default_throw()[0], seed=0)], a)[0]
     result = sweep.run_sweep(xs, zs, flight_time=a.flight_time, release=tuple(a.release), strategy=a.strategy,
-                             fps=a.fps, seed=a.seed, jobs=a.jobs, depth=a.depth)
+                             fps=a.fps, seed=a.seed, jobs=a.jobs, depth=a.depth, schedule=sched.schedule,
+                             policy=sched.policy)
     png = sweep.draw_map(result, out / f"{a.name}.png", width=a.width)
     data = {"flight_time": result.flight_time, "release": list(result.release), "depth": a.depth,
             "strategy": a.strategy, "sideways": result.xs.tolist(), "height": result.zs.tolist(),

@@ -70,14 +70,15 @@ class SweepResult:
 
 
 def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy: str = "auto", fps: int = 30,
-              seed: int = 0, jobs: int = 1, depth: float = 0.0) -> SweepResult:
+              seed: int = 0, jobs: int = 1, depth: float = 0.0, schedule: str = "fixed",
+              policy: str = "") -> SweepResult:
     """Simulate one throw per grid cell: from ``release`` to (x, depth, z) in ``flight_time`` s."""
     tjobs = []
     for iz, z in enumerate(zs):
         for ix, x in enumerate(xs):
             throw = ThrowSpec.aimed(release, (float(x), float(depth), float(z)), float(flight_time))
             tjobs.append(batch.TakeJob(name=f"z{iz:03d}_x{ix:03d}", throw=throw, seed=seed, strategy=strategy,
-                                       info={"x": float(x), "z": float(z)}))
+                                       info={"x": float(x), "z": float(z)}, schedule=schedule, policy=policy))
     cells = {}
     with tempfile.TemporaryDirectory(prefix="catch_sweep_") as tmp:
         npz = {j.name: Path(tmp) / f"{j.name}.npz" for j in tjobs}
