@@ -41,9 +41,17 @@ def engine_id(name: str) -> str:
     key = name.upper()
     if key not in ENGINES:
         raise ValueError(f"engine {name!r} must be one of {', '.join(ENGINES)}")
-    if key == "EEVEE":
-        ids = {i.identifier for i in bpy.types.RenderSettings.bl_rna.properties["engine"].enum_items}
-        return "BLENDER_EEVEE_NEXT" if "BLENDER_EEVEE_NEXT" in ids else "BLENDER_EEVEE"
+    if key == "EEVEE":                     # 4.2-4.4: BLENDER_EEVEE_NEXT; 5.0: BLENDER_EEVEE again
+        r = bpy.context.scene.render
+        old = r.engine
+        for candidate in ("BLENDER_EEVEE_NEXT", "BLENDER_EEVEE"):
+            try:
+                r.engine = candidate
+            except TypeError:
+                continue
+            r.engine = old
+            return candidate
+        raise ValueError("this Blender has no EEVEE engine")
     return ENGINES[key]
 
 

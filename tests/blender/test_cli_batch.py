@@ -204,3 +204,40 @@ def test_sweep_map(cli, capfd, tmp_path):
     data = json.loads((tmp_path / "sweep.json").read_text())
     assert len(data["cells"]) == 2 and len(data["cells"][0]) == 3
     assert png_size(tmp_path / "sweep.png")[0] == 400
+
+
+def test_video_and_single_file(cli, capfd, tmp_path, bpy_session):
+    """--video writes an MPEG-4 per take; --single-file puts the takes in one .blend, a scene per take."""
+    out = tmp_path / "v"
+    code, info, err = run(cli, capfd, "batch", "--count", 2, "--seed", SUITE_SEED, "--out", out, "--fps", 8,
+                          "--render", "--video", "--resolution", "64x48", "--single-file")
+    assert code == 0, err
+    takes = json.loads((out / "summary.json").read_text())["takes"]
+    for t in takes:
+        video = out / t["files"]["video"]
+        assert video.suffix == ".mp4" and video.stat().st_size > 1000
+        assert t["files"]["blend"] == "batch.blend"
+    bpy = bpy_session
+    bpy.ops.wm.open_mainfile(filepath=str(out / "batch.blend"))
+    assert sorted(s.name for s in bpy.data.scenes) == sorted(t["name"] for t in takes)
+    for t in takes:
+        scene = bpy.data.scenes[t["name"]]
+        assert scene.camera is not None
+        balls = [o for o in scene.objects if o.name.startswith("Ball")]
+        assert [b.name for b in balls] == [f"Ball.Catch.{t['name']}"]
+    # Resume: nothing to redo, the single file is written again from the saved results.
+    code, info, err = run(cli, capfd, "batch", "--count", 2, "--seed", SUITE_SEED, "--out", out, "--fps", 8,
+                          "--render", "--video", "--resolution", "64x48", "--single-file", "--resume")
+    assert code == 0 and (info["done"], info["skipped"]) == (0, 2), err
+    assert (out / "batch.blend").is_file()
+
+
+def test_engine_ids(cli):
+    import bpy
+
+    from importlib import import_module
+    render = import_module(ADDON_MODULE + ".addon.render")
+    r = bpy.context.scene.render
+    for name in ("WORKBENCH", "EEVEE", "CYCLES"):
+        r.engine = render.engine_id(name)          # raises TypeError for an unknown engine
+        assert r.engine == render.engine_id(name)
