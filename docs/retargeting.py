@@ -19,6 +19,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 PKG = "bl_ext.dev.catch_motion"
 FACE = ("eye", "lid", "brow", "ear", "nose", "lip", "cheek", "jaw", "chin", "tongue", "teeth", "forehead",
@@ -70,10 +72,12 @@ def mannequin(bpy, rig):
         length = (tail - head).length
         if length < 1e-4:
             continue
-        if "spine.006" in bone.name:        # the head
-            radius, depth = 0.1, length * 0.6
+        if "spine.006" in bone.name:        # the head: a sphere, below
+            radius, depth = 0.0, 0.0
+        elif "spine.00" in bone.name and bone.name[-1] in "45":   # neck
+            radius, depth = 0.05, length
         elif "spine" in bone.name:
-            radius, depth = 0.13, length
+            radius, depth = 0.115, length
         elif "pelvis" in bone.name:
             radius, depth = 0.09, length
         elif "f_" in bone.name or "thumb" in bone.name:
@@ -88,6 +92,12 @@ def mannequin(bpy, rig):
             radius, depth = 0.055 if ("thigh" in bone.name or "shin" in bone.name) else 0.04, length
         group = obj.vertex_groups.new(name=bone.name).index
         axis = (tail - head).normalized()
+        if radius == 0.0:
+            verts = bmesh.ops.create_uvsphere(bm, u_segments=16, v_segments=10, radius=0.105,
+                                              matrix=Matrix.Translation(head + axis * 0.45 * length))["verts"]
+            for v in verts:
+                v[deform][group] = 1.0
+            continue
         rot = Vector((0, 0, 1)).rotation_difference(axis).to_matrix().to_4x4()
         centre = head + axis * (length / 2.0)
         m = Matrix.Translation(centre) @ rot
@@ -153,7 +163,17 @@ def main(argv=None) -> int:
     scene.collection.objects.link(unit)
     unit.matrix_world = frame
     context.view_layer.update()
-    stage = render.setup_stage(scene, framer, result, resolution=(480, 640), caption=True, trail=False, span=0.9)
+    width, height = 480, 640
+    stage = render.setup_stage(scene, framer, result, resolution=(width, height), caption=True, trail=False,
+                               span=0.9)
+    # A more frontal view than the default, from the catching side, so the hand and ball are in front.
+    side = -1.0 if info["strategy"] != "left" else 1.0
+    rot = np.array(frame.to_3x3(), dtype=float)
+    render.frame_camera(stage.camera, render.framing_points(framer, result, None, 0.9), width / height,
+                        direction=(0.55 * side, -1.0, 0.22), rotation=rot)
+    view = stage.camera.data.ortho_scale
+    stage.caption.data.size = 0.055 * view
+    stage.caption.location = (-0.46 * view * width / height, 0.42 * view, -1.0)
     render.ball_trail(scene, unit, result, end_frame=result.catch_frame)
 
     start = scene.frame_start
