@@ -38,7 +38,6 @@ from .config import CatchConfig
 from .episode import Episode
 from .planner import plan
 from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
-from .result import PHASES
 from .throws import TIERS, suite_throw
 
 SHAPINGS = ("none", "potential")
@@ -53,10 +52,10 @@ class TrainOptions:
     through; batch: episodes run on the same weights; chart_every: every n-th episode is also run to its
     end, for the phase chart (its learning data is the same as a shortened run's)."""
 
-    alpha_actor: float = 0.1
-    alpha_critic: float = 0.1
+    alpha_actor: float = 0.05
+    alpha_critic: float = 0.05
     gamma: float = 1.0
-    lam: float = 0.9
+    lam: float = 0.5
     reward_scale: float = 1e-3
     init_bias: float = -2.0
     shaping: str = "none"
@@ -183,8 +182,8 @@ class Trainer:
     ``jobs`` worker processes (at most the batch size are used). Call ``close()`` when done."""
 
     def __init__(self, episodes: int = 600, seed: int = 0, options: TrainOptions = TrainOptions(), jobs: int = 1):
-        if not (isinstance(episodes, int) and episodes >= 1):
-            raise ValueError(f"episodes {episodes!r} must be a whole number of at least 1")
+        if not (isinstance(episodes, int) and episodes >= 0):
+            raise ValueError(f"episodes {episodes!r} must be a whole number, 0 or more (0: the untrained policy)")
         self.episodes, self.seed, self.options = episodes, int(seed), options
         self.indices = training_throws(episodes, self.seed, options.tiers)
         start = Policy.untrained(options.init_bias)
@@ -226,8 +225,8 @@ class Trainer:
         o = self.options
         meta = {"format": "catch_motion.policy", "episodes_done": self.done, "episodes": self.episodes,
                 "seed": self.seed, "options": {**asdict(o), "tiers": list(o.tiers)},
-                "throws": f"standard suite, suite seed {self.seed}, indices {self.indices[0]}.."
-                          f"{self.indices[self.done - 1] if self.done else self.indices[0]}, declined skipped",
+                "throws": f"standard suite, suite seed {self.seed}, the first {self.done} throws the planner "
+                          "does not decline",
                 "decision_interval": DECISION_INTERVAL, "deciding_phases": list(DECIDING),
                 "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
         return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained")
@@ -249,7 +248,7 @@ def summarise(history: list[dict], window: int = 100) -> dict:
 def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: int = 2,
           options: TrainOptions = TrainOptions()) -> TrainResult:
     """Train the timing policy on ``episodes`` training throws of suite seed ``seed`` and write it to ``out``
-    (a .npz path; None = do not write). ``progress(i, n, entry)`` is called after every episode.
+    (a .npz path; None = do not write). ``episodes=0`` writes the untrained starting policy. ``progress(i, n, entry)`` is called after every episode.
     ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
     trainer = Trainer(episodes, seed, options, jobs)
     try:

@@ -1,0 +1,157 @@
+"""The learned timing policy: file format and its checks, determinism of training, the schedule in episodes."""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from sim_core.__main__ import main
+from sim_core.config import CatchConfig
+from sim_core.episode import Episode, simulate
+from sim_core.policy import (ARRAY_NAMES, DECIDING, DEFAULT_POLICY, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
+                             PolicySchedule, feature_layout, features, load_policy)
+from sim_core.throws import ThrowSpec
+from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
+
+THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
+QUICK = TrainOptions(chart_every=1000)
+
+
+def npz_bytes(**overrides) -> bytes:
+    """A policy file's bytes with some arrays replaced (None = left out)."""
+    arrays = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION), "features": feature_layout(),
+              "actor": np.zeros((len(DECIDING), N_FEATURES)), "critic": np.zeros((len(DECIDING), N_FEATURES)),
+              "meta": np.array("{}")}
+    arrays.update(overrides)
+    buf = io.BytesIO()
+    np.savez(buf, **{k: v for k, v in arrays.items() if v is not None})
+    return buf.getvalue()
+
+
+def test_features_have_the_documented_size_and_range():
+    phi = features((3.0, 0.5, 0.2, 0.0))
+    assert phi.shape == (N_FEATURES,) and phi[0] == 1.0
+    assert np.all(phi >= 0) and np.isclose(phi.sum(), 4.0)
+    assert np.all(np.isfinite(features((1e6, -5.0, 1e3, 50.0))))    # clipped to the grids
+
+
+def test_same_seed_gives_identical_policy_bytes(tmp_path):
+    a = train(4, seed=3, out=tmp_path / "a.npz", jobs=1, options=QUICK)
+    b = train(4, seed=3, out=tmp_path / "b.npz", jobs=2, options=QUICK)
+    assert (tmp_path / "a.npz").read_bytes() == (tmp_path / "b.npz").read_bytes()
+    assert a.summary["sha256"] == b.summary["sha256"]
+    assert not np.array_equal(a.policy.actor, Policy.untrained(QUICK.init_bias).actor)   # it learned something
+    c = train(4, seed=4, out=None, jobs=1, options=QUICK)
+    assert not np.array_equal(a.policy.actor, c.policy.actor)
+
+
+def test_saved_policy_round_trips(tmp_path):
+    p = Policy(np.arange(2.0 * N_FEATURES).reshape(2, -1), np.ones((2, N_FEATURES)), {"seed": 1})
+    q = Policy.load(p.save(tmp_path / "p.npz"))
+    assert np.array_equal(q.actor, p.actor) and np.array_equal(q.critic, p.critic) and q.meta == {"seed": 1}
+    assert q.name.startswith("policy:p.npz#")
+    with np.load(tmp_path / "p.npz", allow_pickle=False) as z:     # a plain .npz
+        assert sorted(z.files) == sorted(ARRAY_NAMES)
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"this is not a zip file at all", "not a valid .npz"),
+    ("truncated", "not a valid .npz"),
+    (npz_bytes(version=np.array(2)), "format version 2"),
+    (npz_bytes(actor=np.zeros((2, N_FEATURES + 1))), "shape"),
+    (npz_bytes(critic=np.zeros((3, N_FEATURES))), "shape"),
+    (npz_bytes(actor=np.full((2, N_FEATURES), np.nan)), "non-finite"),
+    (npz_bytes(critic=np.full((2, N_FEATURES), np.inf)), "non-finite"),
+    (npz_bytes(actor=None), "missing array(s) actor"),
+    (npz_bytes(extra=np.zeros(3)), "unexpected array(s) extra"),
+    (npz_bytes(format=np.array("something.else")), "format"),
+    (npz_bytes(features=np.zeros(5)), "feature layout"),
+    (npz_bytes(actor=np.zeros((2, N_FEATURES), np.float32)), "dtype"),
+    (npz_bytes(meta=np.array("not json")), "not JSON"),
+    (npz_bytes(meta=np.array([{"a": 1}], dtype=object)), "not a valid .npz"),      # pickled: refused
+])
+def test_bad_policy_files_fail_clearly_naming_the_file(tmp_path, content, message):
+    path = tmp_path / "bad_policy.npz"
+    if content == "truncated":
+        good = Policy.untrained().to_bytes()
+        content = good[: len(good) // 2]
+    path.write_bytes(content)
+    with pytest.raises(ValueError) as e:
+        Policy.load(path)
+    assert str(path) in str(e.value) and message in str(e.value)
+    with pytest.raises(ValueError, match="bad_policy.npz"):     # also through the config, never a fallback
+        simulate(THROW, CatchConfig(schedule="policy", policy=str(path)))
+
+
+def test_missing_policy_file_names_it(tmp_path):
+    with pytest.raises(ValueError, match="nowhere.npz"):
+        load_policy(tmp_path / "nowhere.npz")
+
+
+def test_bundled_policy_loads_and_is_used_by_the_config():
+    p = load_policy("")
+    assert p.name.startswith("policy:default.npz#") and p.meta["episodes"] >= 1
+    r = simulate(THROW, CatchConfig(schedule="policy"), seed=0)
+    assert r.policy == p.name
+    assert r.diagnostics["max_external_force"] == 0.0
+
+
+def test_policy_schedule_plugs_into_simulate():
+    eager = Policy.untrained(bias=5.0)                 # moves on at its first decisions
+    r = simulate(THROW, seed=0, schedule=PolicySchedule(eager, greedy="argmax"))
+    assert [p["phase"] for p in r.phases][:3] == ["ready", "reaching", "adapting"]
+    assert r.policy == "policy:untrained"
+    assert r.phases[1]["start"] == pytest.approx(r.diagnostics["reaction_time"], abs=0.009)
+    assert r.phases[2]["start"] - r.phases[1]["start"] == pytest.approx(0.04, abs=1e-6)   # decision interval
+    lazy = simulate(THROW, seed=0, schedule=PolicySchedule(Policy.untrained(-5.0), greedy="argmax"))
+    assert {p["phase"] for p in lazy.phases} == {"ready"}                    # never moves on
+    assert lazy.diagnostics["reward"] == -20000.0
+
+
+def test_stochastic_schedule_is_reproducible_and_explores():
+    def run(seed):
+        s = PolicySchedule(Policy.untrained(-1.0), np.random.default_rng(seed), record=True)
+        simulate(THROW, seed=0, schedule=s)
+        return [d[3] for d in s.log]
+    assert run(1) == run(1)
+    assert run(1) != run(2)
+
+
+def test_shortened_training_episode_sees_the_same_decisions_and_reward():
+    def run(stop):
+        s = PolicySchedule(Policy.untrained(-1.5), np.random.default_rng(5), record=True)
+        ep = Episode(THROW, CatchConfig(), 0, s)
+        ep.stop_at_reward = stop
+        ep.run()
+        return [d for d in s.log if decided_before_reward(ep, d[0])], ep.reward(), ep.data.time
+    full, short = run(False), run(True)
+    assert full[:2] == short[:2]
+    assert short[2] < full[2]
+
+
+def test_trainer_steps_and_stops_early():
+    t = Trainer(episodes=3, seed=2, options=QUICK, jobs=1)
+    assert len(t.step()) == 2 and t.done == 2
+    assert len(t.step()) == 1 and t.step() == []
+    assert t.policy().meta["episodes_done"] == 3
+
+
+def test_train_and_eval_commands(tmp_path, capsys):
+    out = tmp_path / "p.npz"
+    assert main(["train", "--episodes", "2", "--seed", "1", "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["episodes"] == 2 and summary["out"] == str(out) and out.exists()
+    assert main(["eval", "--n", "1", "--tier", "reach", "--schedule", "policy", "--policy", str(out),
+                 "--quiet"]) == 0
+    ev = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert ev["schedule"] == "policy" and ev["policy"].startswith("policy:p.npz#") and ev["n"] == 1
+    bad = tmp_path / "broken.npz"
+    bad.write_bytes(b"garbage")
+    assert main(["eval", "--n", "1", "--schedule", "policy", "--policy", str(bad), "--quiet"]) == 2
+    captured = capsys.readouterr()
+    assert "broken.npz" in json.loads(captured.out.strip().splitlines()[-1])["error"]
+    assert main(["catch", "--suite-seed", "3", "--schedule", "policy", "--policy", str(bad)]) == 2
