@@ -12,13 +12,15 @@ Modules:
 - ``mocap``: reference mocap import and comparison; its own register() adds a sub-panel under "Catch".
 - ``retarget``: bakes the catch onto a foreign rig (presets, mapping editor, retargeting); "Retarget"
   sub-panel.
+- ``train_op``: the timing-policy selector (``scene.catch_motion_policy``), the "Train Policy" operator and
+  its "Timing Policy" sub-panel.
 """
 
 from __future__ import annotations
 
 import bpy
 
-from . import cli, mocap, operators, panel, properties, retarget
+from . import cli, mocap, operators, panel, properties, retarget, train_op
 
 _cli_handle = None
 _CLASSES = (
@@ -36,6 +38,7 @@ def register():
     bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
     mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
     retarget.register()
+    train_op.register()   # after the main panel too (a sub-panel of it)
     global _cli_handle
     _cli_handle = bpy.utils.register_cli_command(cli.CLI_ID, cli.execute)   # blender -b -c catch_motion ...
 
@@ -45,6 +48,7 @@ def unregister():
     if _cli_handle is not None:
         bpy.utils.unregister_cli_command(_cli_handle)
         _cli_handle = None
+    train_op.unregister()
     retarget.unregister()
     mocap.unregister()
     if hasattr(bpy.types.Scene, "catch_motion"):
