@@ -138,7 +138,9 @@ def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
         f_max = _finite("Max hand force", settings.f_max)
         if f_max > MAX_HAND_FORCE:
             raise CatchInputError(f"Max hand force {f_max:.3g} N is absurd; use at most {MAX_HAND_FORCE:.0f} N")
-        config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max)
+        from .train_op import schedule_options   # the Timing Policy selector (a bad policy file: ValueError)
+        config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max,
+                             **schedule_options(scene))
     except ValueError as e:
         raise CatchInputError(f"{str(e)[0].upper()}{str(e)[1:]}") from e
     return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
