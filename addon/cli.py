@@ -161,7 +161,7 @@ def _add_throw(p) -> None:
     g.add_argument("--velocity", nargs=3, type=_finite, metavar=("VX", "VY", "VZ"),
                    help="release velocity, m/s (instead of --arrival/--flight-time)")
     g.add_argument("--suite-seed", type=_nonneg_int, help="throw --index of the standard suite with this seed")
-    g.add_argument("--index", type=_nonneg_int, default=0)
+    g.add_argument("--index", type=_nonneg_int, help="with --suite-seed: the throw's index (default 0)")
     g.add_argument("--mass", type=_finite, default=BallSpec.mass, help="ball mass, kg")
     g.add_argument("--radius", type=_finite, default=BallSpec.radius, help="ball radius, m")
 
@@ -207,9 +207,11 @@ def _job_from_args(a, name: str) -> batch.TakeJob:
     if a.suite_seed is not None:
         if a.release or a.arrival or a.velocity or a.flight_time is not None:
             raise UsageError("give either --suite-seed/--index or --release/--arrival/--flight-time, not both")
-        job = batch.suite_jobs(a.suite_seed, [a.index], strategy=a.strategy)[0]
+        job = batch.suite_jobs(a.suite_seed, [a.index or 0], strategy=a.strategy)[0]
         return batch.TakeJob(name=name or job.name, throw=job.throw, seed=job.seed if a.seed == 0 else a.seed,
                              strategy=a.strategy, info=job.info, arrival=job.arrival, flight_time=job.flight_time)
+    if a.index is not None:
+        raise UsageError("--index needs --suite-seed")
     if a.velocity is not None:
         if a.release is None:
             raise UsageError("--velocity needs --release")
@@ -322,6 +324,8 @@ def strip_frames(result, n: int = 5) -> list[int]:
 
 
 def cmd_demo(a) -> int:
+    if not 2 <= a.frames <= 12:
+        raise UsageError(f"demo: --frames {a.frames} must be 2-12 (4-6 reads best)")
     out = Path(a.out)
     batch.check_writable(out)
     throw, arrival = default_throw()
