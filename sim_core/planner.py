@@ -26,11 +26,11 @@ from .result import PHASES
 from .throws import ThrowSpec
 
 SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
-COMFORT = np.array([0.0, -0.38, -0.12])   # m, comfortable hand point relative to the shoulder
+COMFORT = np.array([0.0, -0.45, -0.1])    # m, comfortable hand point relative to the shoulder (arm out)
 BOTH_CENTRE = np.array([0.0, -0.40, 1.30])  # m, where two hands meet most comfortably
 BOTH_ANCHOR = np.array([0.0, 0.0, 1.43])    # m, between the shoulders
 REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
-NEAREST = 0.3         # m, nearest palm distance from the shoulder (closer is inside the chest)
+NEAREST = 0.35        # m, nearest palm distance from the shoulder (closer looks cramped)
 FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
 BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
@@ -78,7 +78,7 @@ def sides_of(strategy: str) -> tuple[str, ...]:
 
 
 def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float = 1.0,
-         beta: float = 0.15) -> Plan:
+         beta: float = 0.05) -> Plan:
     """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring). If no
     point of the path can be reached standing, a lunge (one side step, then leaning over the wide
     stance) moves the shoulders sideways by up to the largest of LUNGE_SHIFTS, when there is time."""
