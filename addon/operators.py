@@ -7,6 +7,7 @@ data is created, so a cancelled operator leaves the file as it was.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import bpy
@@ -128,4 +129,11 @@ class CATCH_MOTION_OT_generate(bpy.types.Operator):
             take = bake.bake_take(armature, result, scene=context.scene)
         settings.last_result = take_summary(take, result)
         self.report({'INFO'} if result.outcome == "caught" else {'WARNING'}, settings.last_result)
+        if rig is not None:
+            from .retarget import apply
+            fit = json.loads(take.action[bake.RESULT_PROPERTY])["retarget"]
+            if fit["max_joint_error"] > apply.JOINT_ERROR_WARNING:
+                self.report({'WARNING'}, f"Bone '{fit['worst_bone']}' of '{armature.name}' ended up "
+                                         f"{fit['max_joint_error'] * 100:.0f} cm from where the catch puts it: "
+                                         f"check the bone map (preset {rig.key})")
         return {'FINISHED'}

@@ -29,6 +29,7 @@ from . import solve
 LEFT = ("upper_arm.L", "thigh.L")
 RIGHT = ("upper_arm.R", "thigh.R")
 RETARGET_PROPERTY = "catch_motion_retarget"
+JOINT_ERROR_WARNING = 0.05   # m: a bone head farther than this from where it should be -> the preset is wrong
 
 
 def _levels() -> list:
@@ -101,18 +102,25 @@ def _rotation_mode(pb) -> str:
     return 'QUATERNION' if pb.rotation_mode == 'AXIS_ANGLE' else pb.rotation_mode
 
 
-def solve_local_poses(armature, bones: dict, poses: solve.Retargeted, frame: Matrix, *, context=None) -> dict:
+def solve_local_poses(armature, bones: dict, poses: solve.Retargeted, frame: Matrix, *, context=None,
+                      errors: dict | None = None) -> dict:
     """Local channels of the mapped pose bones: body -> (location (F, 3) or None, rotation (F, 4) wxyz).
 
     Each frame sets the bones level by level (pelvis; torso and thighs; ...) from their wanted armature
     space rotation and lets Blender evaluate the rig between levels, so a bone's parent is wherever the
-    rig (constraints included) puts it. Only the root gets a location.
+    rig (constraints included) puts it. Only the root gets a location. ``errors``, if given, receives
+    body -> largest distance (m) between where the rig put the bone's head and where the retargeting
+    wanted it: large values mean the preset does not fit the rig (a bone that does not follow its body's
+    parent, say).
     """
     context = context or bpy.context
     to_arm = armature.matrix_world.inverted() @ frame
     rot_arm = _np(_rotation(to_arm))
     rotations = np.einsum("ij,fbjk->fbik", rot_arm, poses.rotations)
     root = np.array([list(to_arm @ Vector(p)) for p in poses.heads[:, 0]])
+    wanted = poses.heads @ _np(to_arm)[:3, :3].T + _np(to_arm)[:3, 3]       # (F, 15, 3) armature space
+    unit = float(np.linalg.norm(_np(armature.matrix_world)[:3, 0]))          # m per armature unit
+    worst = {b: 0.0 for b in BODY_NAMES}
     pbs = {b: armature.pose.bones[bones[b]] for b in BODY_NAMES}
     n = len(rotations)
     quat = {b: np.empty((n, 4)) for b in BODY_NAMES}
@@ -134,6 +142,11 @@ def solve_local_poses(armature, bones: dict, poses: solve.Retargeted, frame: Mat
                     loc[f] = local.translation
                 quat[body][f] = q[:]
             context.view_layer.update()
+        for body in BODY_NAMES:
+            d = (pbs[body].matrix.translation - Vector(wanted[f, solve.INDEX[body]])).length * unit
+            worst[body] = max(worst[body], d)
+    if errors is not None:
+        errors.update(worst)
     return {b: (loc if b == "pelvis" else None, bake.continuous(quat[b])) for b in BODY_NAMES}
 
 
@@ -227,7 +240,8 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
             pb.rotation_mode = 'QUATERNION'
     context.view_layer.update()
     try:
-        channels = solve_local_poses(armature, bones, poses, frame, context=context)
+        errors = {}
+        channels = solve_local_poses(armature, bones, poses, frame, context=context, errors=errors)
     except Exception:
         if previous is not None:         # leave the rig on its old take
             ad.action = previous
@@ -245,7 +259,9 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
                                                                tolerance=key_tolerance, properties=properties))
     info = bake.result_info(result, take=name, frame_start=frame_start, catch_frame=catch_frame)
     info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
-                        "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance}
+                        "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance,
+                        "max_joint_error": round(max(errors.values()), 4),
+                        "worst_bone": bones[max(errors, key=errors.get)]}
     action[bake.RESULT_PROPERTY] = json.dumps(info)
     action[RETARGET_PROPERTY] = preset_key
 

@@ -108,6 +108,7 @@ def check_take(context, take, *, hand_bones, foot_bones, mapped):
     info = take["info"]
     assert info["outcome"] == "caught", info
     assert info["retarget"]["bones"] == mapped
+    assert info["retarget"]["max_joint_error"] < 0.01, info["retarget"]     # the rig put every joint in place
     paths = keyed_paths(take["action"])
     n = len(take["frames"])
     import bpy
