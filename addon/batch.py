@@ -538,6 +538,7 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions, *, after_bake=None) -> Ba
 
     if opts.single_file:
         _write_single_file(jobs, records, layout, opts)
+        failed = sum(records[j.name].get("status") != "ok" for j in jobs if j.name in records)
 
     takes = [records[j.name] for j in jobs]
     summary_path = layout.out / opts.summary_name if opts.summary_name else None
@@ -610,29 +611,39 @@ def _write_single_file(jobs, records, layout: Layout, opts: BatchOptions) -> Non
         rec = records.get(job.name)
         if not rec or rec.get("status") != "ok":
             continue
-        result = EpisodeResult.load(layout.npz(job.name))
-        scene = first if made == 0 else bpy.data.scenes.new(job.name)
-        scene.name = job.name
-        with _scene_context(scene) as context:
-            armature, take = build_take(context, job, result, fps=opts.fps)
-            stage_take(scene, armature, result, opts.render)
-            if opts.render:
-                files = rec.setdefault("files", {})
-                have = files.get("video") or files.get("frames")
-                present = have and all((layout.out / f).exists() for f in ([have] if isinstance(have, str) else have))
-                if not present:
-                    out = render_take(scene, armature, take, result, layout.frames(job.name),
-                                      layout.video(job.name), opts.render)
-                    if opts.render.video:
-                        files["video"] = layout.rel(out[0])
-                    else:
-                        files["frames"] = [layout.rel(p) for p in out]
-                    write_json(layout.json(job.name), rec)
-        made += 1
+        try:
+            result = EpisodeResult.load(layout.npz(job.name))
+            scene = first if made == 0 else bpy.data.scenes.new(job.name)
+            scene.name = job.name
+            with _scene_context(scene) as context:
+                armature, take = build_take(context, job, result, fps=opts.fps)
+                stage_take(scene, armature, result, opts.render)
+                if opts.render:
+                    _render_missing(scene, armature, take, result, job, rec, layout, opts)
+            made += 1
+        except Exception as e:  # noqa: BLE001 - this take fails, the file gets the others
+            rec.update(status="failed", error=f"{type(e).__name__}: {e}".splitlines()[0])
+            write_json(layout.json(job.name), rec)
+            log(f"{job.name}: FAILED in the single file: {rec['error']}")
     if made:
-        bpy.context.window.scene = first if bpy.context.window else first
+        if bpy.context.window is not None:
+            bpy.context.window.scene = first
         save_blend(layout.single_blend())
         log(f"wrote {layout.single_blend()} ({made} scenes)")
+
+
+def _render_missing(scene, armature, take, result, job, rec, layout, opts) -> None:
+    """Render a take of the single file unless its frames (or video) are already there."""
+    files = rec.setdefault("files", {})
+    have = files.get("video") or files.get("frames")
+    if have and all((layout.out / f).exists() for f in ([have] if isinstance(have, str) else have)):
+        return
+    out = render_take(scene, armature, take, result, layout.frames(job.name), layout.video(job.name), opts.render)
+    if opts.render.video:
+        files["video"] = layout.rel(out[0])
+    else:
+        files["frames"] = [layout.rel(p) for p in out]
+    write_json(layout.json(job.name), rec)
 
 
 class _scene_context:

@@ -620,6 +620,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         log("interrupted")
         code = 130
+    except Exception as e:  # noqa: BLE001 - a bug, not a user error: keep the traceback for the report
+        import traceback
+        traceback.print_exc()
+        msg = f"internal error: {type(e).__name__}: {' '.join(str(e).split())}"
+        log(f"error: {msg}")
+        _EMITTED.append({"error": msg})
+        code = 1
     if _EMITTED:
         print(json.dumps(_EMITTED[-1], default=batch._jsonable), flush=True)
     return code
