@@ -173,6 +173,10 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     if r.engine == "BLENDER_WORKBENCH":
         shading = scene.display.shading
         shading.light = 'STUDIO'
+        try:
+            shading.studio_light = 'outdoor.sl'        # lights the floor from above (bundled with Blender)
+        except TypeError:
+            pass
         shading.color_type = 'MATERIAL'
         shading.show_shadows = True
         shading.shadow_intensity = 0.3
