@@ -60,6 +60,10 @@ def _rotation(m: Matrix) -> Matrix:
 def catcher_frame(armature, bones: dict) -> Matrix:
     """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name."""
     mw = armature.matrix_world
+    sx, sy, sz = mw.to_scale()
+    if max(abs(sx), abs(sy), abs(sz)) > 1.001 * min(abs(sx), abs(sy), abs(sz)):
+        raise ValueError(f"armature '{armature.name}' has a non-uniform scale ({sx:.3g}, {sy:.3g}, {sz:.3g}); "
+                         "apply the scale (Ctrl A) or make it uniform before baking a catch onto it")
     data = armature.data.bones
     head = {b: mw @ data[n].head_local for b, n in bones.items()}
     side = sum((head[b] for b in LEFT), Vector()) - sum((head[b] for b in RIGHT), Vector())

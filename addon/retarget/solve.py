@@ -22,7 +22,9 @@ in the plane of the rotated chain; foot and hand keep their world rotation):
 - feet: each ankle goes to P_ankle + s (p_ankle(t) - P0_ankle), so a planted catcher foot stays planted;
 - catching hand(s): from the start of the reaching phase to the catch the wrist blends from its rotated
   position to the catcher's wrist shifted towards the ball by the hand-length ratio, so the ball sits in
-  the rig's palm where it sat in the catcher's hand. A missed ball is not chased.
+  the rig's palm where it sat in the catcher's hand. Where the rig's arm is too short for that goal the
+  torso leans towards it about the waist first (at most 30 degrees, ``reach_assist``). A missed ball is
+  not chased.
 """
 
 from __future__ import annotations
@@ -269,20 +271,69 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
     weight = hand_blend(result, n)
     sides = catching_sides(result) if options.hand_to_ball else ()
     catch = result.catch_frame
+    torso = INDEX["torso"]
     if sides and catch is not None and np.any(weight > 0):
         catch = min(int(catch), n - 1)
         ball = np.asarray(result.ball_pos, float)
-        src_heads0 = pos0
+        goals = {}
         for side in sides:
             i = INDEX[f"hand.{side}"]
             contact = q[catch, i].T @ (ball[catch] - pos[catch, i])          # ball in the catcher's hand
-            ratio = hand_length(rig.heads, rig.tails, side) / hand_length(src_heads0, source_tails, side)
+            ratio = hand_length(rig.heads, rig.tails, side) / hand_length(pos0, source_tails, side)
             at_ball = pos[:, i] + (1.0 - ratio) * (q[:, i] @ contact)
-            goal = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
-            torso = INDEX["torso"]
+            goals[side] = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
+        lean = reach_assist(heads, goals, rig)
+        if lean is not None:
+            rot[:, torso] = lean @ rot[:, torso]
+            heads = forward_kinematics(rot, root, rig)
+        for side, goal in goals.items():
             apply_ik(ARMS[side], goal, rot[:, torso] @ (rig.rotations[torso].T @ -FORWARD))
         heads = forward_kinematics(rot, root, rig)
     return Retargeted(rotations=rot, heads=heads, scale=scale, hand_weight=weight, ik_sides=tuple(sides))
+
+
+def axis_angle(axis, angle) -> np.ndarray:
+    """(F, 3, 3) rotations by ``angle`` (F,) rad about unit ``axis`` (F, 3)."""
+    k = np.zeros(axis.shape[:-1] + (3, 3))
+    k[..., 0, 1], k[..., 0, 2], k[..., 1, 2] = -axis[..., 2], axis[..., 1], -axis[..., 0]
+    k[..., 1, 0], k[..., 2, 0], k[..., 2, 1] = axis[..., 2], -axis[..., 1], axis[..., 0]
+    s, c = np.sin(angle)[..., None, None], np.cos(angle)[..., None, None]
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+MAX_LEAN = np.radians(30.0)
+
+
+def reach_assist(heads, goals: dict, rig: RigRest, *, max_lean: float = MAX_LEAN):
+    """(F, 3, 3) world rotation of the torso about the waist that brings the shoulder of a catching arm
+    just within reach of its wrist goal where the rig's arm is too short for it (the catcher's arm is
+    longer than most rigs' relative to the body), at most ``max_lean``; None if no frame needs it.
+
+    heads: (F, 15, 3) joints before the arm IK; goals: side -> (F, 3) wrist goals. With both hands the
+    side that falls shorter decides.
+    """
+    waist = heads[:, INDEX["torso"]]
+    best_angle, best_axis = None, None
+    for side, goal in goals.items():
+        upper, fore, hand = (INDEX[b] for b in ARMS[side])
+        reach = 0.999 * (np.linalg.norm(rig.heads[fore] - rig.heads[upper])
+                         + np.linalg.norm(rig.heads[hand] - rig.heads[fore]))
+        a, g = heads[:, upper] - waist, goal - waist
+        r, d = np.linalg.norm(a, axis=-1), np.linalg.norm(g, axis=-1)
+        short = np.linalg.norm(goal - heads[:, upper], axis=-1) > reach
+        cos_now = np.clip(np.sum(a * g, -1) / np.maximum(r * d, 1e-9), -1.0, 1.0)
+        cos_need = np.clip((r ** 2 + d ** 2 - reach ** 2) / np.maximum(2.0 * r * d, 1e-9), -1.0, 1.0)
+        angle = np.where(short, np.clip(np.arccos(cos_now) - np.arccos(cos_need), 0.0, max_lean), 0.0)
+        axis = _unit(np.cross(a, g))
+        if best_angle is None:
+            best_angle, best_axis = angle, axis
+        else:
+            pick = angle > best_angle
+            best_angle = np.where(pick, angle, best_angle)
+            best_axis = np.where(pick[:, None], axis, best_axis)
+    if best_angle is None or not np.any(best_angle > 0):
+        return None
+    return axis_angle(best_axis, best_angle)
 
 
 # ---- key reduction -------------------------------------------------------------------------------------

@@ -8,6 +8,8 @@ instead of the preset), the contact fixes and key reduction. Edited mappings are
 
 from __future__ import annotations
 
+import zlib
+
 import bpy
 from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
@@ -37,11 +39,17 @@ def all_presets() -> dict:
 _PRESET_ITEMS = []   # Blender needs the strings of a dynamic enum kept alive
 
 
+def _enum_number(key: str) -> int:
+    """A stable number per preset key: Blender stores a dynamic enum's number, so a preset added later
+    must not shift the choice of saved files to another preset."""
+    return zlib.crc32(key.encode("utf-8")) & 0x3FFFFFFF or 1
+
+
 def _preset_items(self, context):
     _PRESET_ITEMS.clear()
-    _PRESET_ITEMS.append((AUTO, "Auto", "Detect the preset from the rig's bone names"))
+    _PRESET_ITEMS.append((AUTO, "Auto", "Detect the preset from the rig's bone names", 'NONE', 0))
     for key, p in all_presets().items():
-        _PRESET_ITEMS.append((key, p.name, p.description or f"Preset {key}"))
+        _PRESET_ITEMS.append((key, p.name, p.description or f"Preset {key}", 'NONE', _enum_number(key)))
     return _PRESET_ITEMS
 
 

@@ -202,3 +202,27 @@ def test_user_preset_dir_is_the_extension_user_folder(rt, catch_addon):
     folder = rt.ui.user_preset_dir()
     assert os.path.isdir(folder)
     assert folder.replace(os.sep, "/").endswith("dev/catch_motion/presets")
+
+
+def test_reach_assist_leans_only_when_short(rt):
+    """A wrist goal beyond the arm: the torso leans about the waist until the shoulder is within reach."""
+    s = rt.solve
+    heads = np.zeros((3, 15, 3))
+    idx = s.INDEX
+    rest = np.zeros((15, 3))
+    rest[idx["torso"]] = (0.0, 0.0, 1.0)
+    rest[idx["upper_arm.R"]] = (-0.2, 0.0, 1.4)
+    rest[idx["forearm.R"]] = (-0.2, 0.0, 1.1)
+    rest[idx["hand.R"]] = (-0.2, 0.0, 0.85)
+    mats = np.tile(np.eye(4), (15, 1, 1))
+    mats[:, :3, 3] = rest
+    rig = s.RigRest(matrices=mats, tails=rest + (0.0, 0.0, -0.1))
+    heads[:] = rest
+    goal = np.array([[-0.2, -0.4, 1.4], [-0.2, -0.62, 1.4], [-0.2, -5.0, 1.4]])   # in reach, just out, far
+    lean = s.reach_assist(heads, {"R": goal}, rig)
+    assert lean is not None
+    np.testing.assert_allclose(lean[0], np.eye(3), atol=1e-12)                     # in reach: no lean
+    shoulder = np.einsum("fij,j->fi", lean, rest[idx["upper_arm.R"]] - rest[idx["torso"]]) + rest[idx["torso"]]
+    assert np.linalg.norm(goal[1] - shoulder[1]) <= 0.55 + 1e-6
+    angle = np.degrees(np.arccos((np.trace(lean[2]) - 1.0) / 2.0))
+    assert angle == pytest.approx(30.0, abs=1e-6)                                  # capped

@@ -389,3 +389,58 @@ def test_rig_lacking_bones_is_refused(bpy_session, catch_addon):
     assert "mixamorig:Hips" not in text
     assert snapshot(bpy) == before
     assert rig.animation_data is None or rig.animation_data.action is None
+
+
+def stance_segments(positions, fps, *, speed=0.1):
+    """[(start, end)] frame ranges (end exclusive, at least 3 frames) where a foot (F, 3) moves slower than
+    ``speed`` m/s: the stance phases."""
+    v = np.linalg.norm(np.diff(positions, axis=0), axis=1) * fps
+    still = np.concatenate([[v[0] < speed], (v[:-1] < speed) & (v[1:] < speed), [v[-1] < speed]])
+    segments, start = [], None
+    for f, s in enumerate(list(still) + [False]):
+        if s and start is None:
+            start = f
+        elif not s and start is not None:
+            if f - start >= 3:
+                segments.append((start, f))
+            start = None
+    return segments
+
+
+def test_step_tier_catch_keeps_stance_feet_planted(bpy_session, catch_addon):
+    """A throw 1 m to the side: the catcher steps. Wherever its foot stands still the rig's does too."""
+    import importlib
+
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    context.scene.render.fps = 30
+    rig = mixamo_armature(context)
+    apply = importlib.import_module(ADDON_MODULE + ".addon.retarget.apply")
+    ui = importlib.import_module(ADDON_MODULE + ".addon.retarget.ui")
+    episode = importlib.import_module(ADDON_MODULE + ".sim_core.episode")
+    throws = importlib.import_module(ADDON_MODULE + ".sim_core.throws")
+    config = importlib.import_module(ADDON_MODULE + ".sim_core.config")
+    key, bones, props = ui.resolve(rig)
+    throw = throws.ThrowSpec.aimed(np.array([0.0, -6.0, 1.6]), np.array([-1.0, 0.0, 1.2]), 1.2)
+    result = episode.simulate(throw, config.CatchConfig(fps=30), seed=0)
+    if result.outcome != "caught":
+        pytest.skip(f"the simulation did not catch this step-tier throw ({result.outcome})")
+    take = apply.bake_retargeted_take(rig, result, bones, preset_key=key, properties=props)
+    feet = {"foot.L": "mixamorig:LeftFoot", "foot.R": "mixamorig:RightFoot"}
+    s = sample(context, {"armature": rig, "ball": take.ball,
+                         "frames": range(take.frame_start, take.frame_end + 1)},
+               list(feet.values()) + ["mixamorig:RightHand", "mixamorig:LeftHand"])
+    names = list(result.body_names)
+    stepped = False
+    for body, bone in feet.items():
+        src = np.asarray(result.body_pos)[:, names.index(body)]
+        stepped |= np.ptp(src[:, 0]) > 0.1
+        for a, b in stance_segments(src, result.fps):
+            heads = s[bone][a:b, 0]
+            slide = np.max(np.linalg.norm(heads[:, :2] - heads[0, :2], axis=1))
+            assert slide <= FOOT_SLIDE, f"{bone} slides {slide * 100:.1f} cm in stance frames {a}-{b}"
+    assert stepped, "expected a step for a throw 1 m to the side"
+    f = take.catch_frame - take.frame_start
+    hand = {"left": "mixamorig:LeftHand", "right": "mixamorig:RightHand"}.get(result.strategy, "mixamorig:RightHand")
+    assert segment_distance(s["ball"][f], *s[hand][f]) <= HAND_TOLERANCE
