@@ -12,6 +12,7 @@ Modules:
 - ``mocap``: reference mocap import and comparison; its own register() adds a sub-panel under "Catch".
 - ``retarget``: bakes the catch onto a foreign rig (presets, mapping editor, retargeting); "Retarget"
   sub-panel.
+- ``walk_op``: "Walk to Target", a baked walk to the target empty (to judge the gait by eye).
 - ``train_op``: the timing-policy selector (``scene.catch_motion_policy``), the "Train Policy" operator and
   its "Timing Policy" sub-panel.
 """
@@ -20,7 +21,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import cli, mocap, operators, panel, properties, retarget, train_op
+from . import cli, mocap, operators, panel, properties, retarget, train_op, walk_op
 
 _cli_handle = None
 _CLASSES = (
@@ -39,6 +40,7 @@ def register():
     mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
     retarget.register()
     train_op.register()   # after the main panel too (a sub-panel of it)
+    walk_op.register()
     global _cli_handle
     _cli_handle = bpy.utils.register_cli_command(cli.CLI_ID, cli.execute)   # blender -b -c catch_motion ...
 
@@ -48,6 +50,7 @@ def unregister():
     if _cli_handle is not None:
         bpy.utils.unregister_cli_command(_cli_handle)
         _cli_handle = None
+    walk_op.unregister()
     train_op.unregister()
     retarget.unregister()
     mocap.unregister()

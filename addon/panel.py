@@ -43,6 +43,7 @@ class CATCH_MOTION_PT_catch(bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("catch_motion.preview_throw", icon='HIDE_OFF')
         row.operator("catch_motion.generate", icon='PLAY')
+        layout.operator("catch_motion.walk_to_target", icon='MOD_DYNAMICPAINT')
 
         if settings.plan_text:
             col = layout.column(align=True)

@@ -1,0 +1,60 @@
+"""Operator ``catch_motion.walk_to_target``: the catcher walks to the target empty and stands, baked as a
+take ("Walk.NNN"), so the gait can be seen and judged by eye."""
+
+from __future__ import annotations
+
+import bpy
+
+from . import bake, scene_setup
+from .scene_setup import describe_error
+
+
+def walk_target(armature, target) -> tuple[float, float]:
+    """The target object's position in the catcher frame (x, y) m: where the COM should end up."""
+    if target is None:
+        raise scene_setup.CatchInputError("No target: set the Target object in the Catch panel")
+    local = armature.matrix_world.inverted() @ target.matrix_world.translation
+    return float(local.x), float(local.y)
+
+
+def next_walk_name() -> str:
+    """``Walk.NNN``, one above the highest among the file's actions."""
+    numbers = [int(a.name[5:8]) for a in bpy.data.actions
+               if a.name.startswith("Walk.") and a.name[5:8].isdigit()]
+    return f"Walk.{max(numbers, default=0) + 1:03d}"
+
+
+class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
+    """Walk the catcher to the target empty and stand there, baked as a new take"""
+
+    bl_idname = "catch_motion.walk_to_target"
+    bl_label = "Walk to Target"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    def execute(self, context):
+        from ..sim_core.walking import walk_to
+        try:
+            armature = scene_setup.check_armature(context.view_layer.objects.active)
+            xy = walk_target(armature, context.scene.catch_motion.target)
+            result = walk_to(xy, fps=scene_setup.scene_fps(context.scene))
+            bake.check_result(result)
+        except ValueError as e:
+            self.report({'ERROR'}, describe_error(e))
+            return {'CANCELLED'}
+        name = next_walk_name()
+        take = bake.bake_take(armature, result, scene=context.scene, name=name)
+        bpy.data.objects.remove(take.ball)            # a walk has no ball
+        bpy.data.actions.remove(take.ball_action)
+        d = result.diagnostics
+        self.report({'INFO'} if result.outcome == "arrived" else {'WARNING'},
+                    f"{name}: {result.outcome}, {d['position_error'] * 100:.0f} cm from the target after "
+                    f"{d['steps']} steps; stance foot slip {d['mean_stance_slip'] * 100:.1f} cm")
+        return {'FINISHED'}
+
+
+def register():
+    bpy.utils.register_class(CATCH_MOTION_OT_walk_to_target)
+
+
+def unregister():
+    bpy.utils.unregister_class(CATCH_MOTION_OT_walk_to_target)
