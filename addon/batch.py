@@ -556,6 +556,7 @@ def _run_todo(todo, npz, layout, opts, after_bake, template, records) -> None:
     pool = start_pool(todo, opts.jobs)
     if todo and not opts.single_file:
         template.prepare()                      # while the workers start
+    t0 = time.perf_counter()
     for k, (job, result, error) in enumerate(simulate_all(todo, npz, fps=opts.fps, workers=opts.jobs, pool=pool),
                                              1):
         record = {"name": job.name, "seed": job.seed, **job.info, "throw": job.throw.to_dict(),
@@ -571,7 +572,9 @@ def _run_todo(todo, npz, layout, opts, after_bake, template, records) -> None:
         write_json(layout.json(job.name), record)
         records[job.name] = record
         what = record.get("outcome", "FAILED: " + str(record.get("error")))
-        log(f"[{k}/{len(todo)}] {job.name}: {what}")
+        elapsed = time.perf_counter() - t0
+        eta = elapsed / k * (len(todo) - k)
+        log(f"[{k}/{len(todo)}] {job.name}: {what}   ({elapsed:.0f} s, about {eta:.0f} s to go)")
 
 
 def _make_take(job, result, layout: Layout, opts: BatchOptions, after_bake, template: CatcherTemplate) -> dict:
