@@ -73,7 +73,8 @@ class Command:
 
 
 class WholeBody:
-    """Standing and reaching for the catcher, as joint PD targets plus feed-forward torques."""
+    """Standing, stepping, walking and reaching for the catcher, as joint PD targets plus feed-forward
+    torques; ``step(data, command)`` once per controller tick."""
 
     def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None):
         self.model, self.layout = model, layout
@@ -85,8 +86,7 @@ class WholeBody:
         kd = np.array([pd[joint_of(h)][1] for h in layout.hinges])
         self.servo.set_gains(kp, kd)
         self.q_stand = standing_pose(layout, self.gains["stand"]["knee_bend_deg"])
-        self.pelvis_upright = np.array([1.0, 0.0, 0.0, 0.0])
-        self.standing_com_height = None   # measured after settling, see settle()
+        self.standing_com_height = None   # m, set by the episode from the settled standing pose
         self._vel6 = np.zeros(6)
         self.arm_free = {s: np.array([layout.index(f"shoulder.{s}_x"), layout.index(f"shoulder.{s}_y"),
                                       layout.index(f"elbow.{s}_x")]) for s in SIDES}
@@ -97,6 +97,9 @@ class WholeBody:
         self.lunge_legs = None             # leg angles (12,) rad and COM height m held after that step
         self.lunge_height = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
+        self.foot_geoms = [layout.foot_geom[s] for s in SIDES]
+        signs = np.array([[sx, sy, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
+        self.sole_corners = [signs * model.geom_size[g] for g in self.foot_geoms]   # (4, 3) per foot, geom frame
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
             ("arm.R", layout.arm["R"]), ("waist", layout.waist),
@@ -115,7 +118,7 @@ class WholeBody:
         return left, 1.0 - left
 
     def yaw(self, data: mujoco.MjData) -> float:
-        """Heading rad of the pelvis (0 faces -Y, positive turns toward +X... i.e. to the catcher's left)."""
+        """Heading rad of the pelvis about +Z (0 faces -Y; positive turns the face toward +X)."""
         fwd = data.xmat[self.layout.pelvis].reshape(3, 3) @ np.array([0.0, -1.0, 0.0])
         return math.atan2(fwd[0], -fwd[1])
 
@@ -183,16 +186,10 @@ class WholeBody:
         return walking
 
     def inside_feet(self, data: mujoco.MjData, point: np.ndarray, margin: float) -> bool:
-        """Whether ``point`` (2,) m lies within the feet's bounding box grown by ``margin`` m."""
-        L = self.layout
-        corners = []
-        for side in SIDES:
-            g = L.foot_geom[side]
-            R = data.geom_xmat[g].reshape(3, 3)
-            for sx in (-1, 1):
-                for sy in (-1, 1):
-                    corners.append(data.geom_xpos[g] + R @ (self.model.geom_size[g] * np.array([sx, sy, 0.0])))
-        c = np.array(corners)[:, :2]
+        """Whether ``point`` (2,) m lies within the box around both soles' corners grown by ``margin`` m."""
+        corners = [data.geom_xpos[g] + self.sole_corners[i] @ data.geom_xmat[g].reshape(3, 3).T
+                   for i, g in enumerate(self.foot_geoms)]
+        c = np.concatenate(corners)[:, :2]
         return bool(np.all(point >= c.min(axis=0) - margin) and np.all(point <= c.max(axis=0) + margin))
 
     def foot_down(self, data: mujoco.MjData, side: str) -> bool:
