@@ -49,11 +49,11 @@ class TrainOptions:
     eligibility-trace decay; reward_scale: multiplies the thesis rewards; init_bias: the actor's initial
     move-on preference (sigmoid(-2) = 12 % per 40 ms decision); shaping: "none" | "potential";
     potential_scale: (scaled reward)/m of the shaping potential; tiers: suite tiers the throws cycle
-    through; batch: episodes run on the same weights; chart_every: every n-th episode is also run to its
-    end, for the phase chart (its learning data is the same as a shortened run's)."""
+    through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
+    n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
 
-    alpha_actor: float = 0.05
-    alpha_critic: float = 0.05
+    alpha_actor: float = 0.1
+    alpha_critic: float = 0.1
     gamma: float = 1.0
     lam: float = 0.5
     reward_scale: float = 1e-3
@@ -83,7 +83,8 @@ class TrainOptions:
 @dataclass
 class TrainResult:
     """What ``train`` returns: the policy, one dict per episode (``history``: n, index, tier, reward,
-    arrived, decisions, phase_time {phase: s}, outcome for fully run episodes else None) and a summary."""
+    arrived, decisions, td_error, phase_time {phase: s} until the reward was known, and for every
+    chart_every-th episode ``actor``, the weights it ran with, as nested lists) and a summary."""
 
     policy: Policy
     history: list = field(default_factory=list)
@@ -205,18 +206,23 @@ class Trainer:
             return []
         o = self.options
         actor = self.actor.copy()
-        jobs = [(self.seed, self.indices[n], tuple(o.tiers), actor, (self.seed, n, 1), n % o.chart_every == 0)
-                for n in range(n0, min(n0 + o.batch, self.episodes))]
+        jobs = [self.job(n, actor) for n in range(n0, min(n0 + o.batch, self.episodes))]
         results = list(self.pool.map(run_episode, jobs)) if self.pool else [run_episode(j) for j in jobs]
         entries = []
         for n, ep in enumerate(results, n0):
             td = td_update(self.actor, self.critic, ep, o)
             entry = {"n": n, "index": ep["index"], "tier": ep["tier"], "reward": ep["reward"],
                      "arrived": ep["arrived"], "decisions": int(len(ep["phase"])), "td_error": round(td, 4),
-                     "phase_time": ep["phase_time"], "outcome": ep["outcome"]}
+                     "phase_time": ep["phase_time"]}
+            if n % o.chart_every == 0:
+                entry["actor"] = actor.tolist()
             self.history.append(entry)
             entries.append(entry)
         return entries
+
+    def job(self, n: int, actor: np.ndarray, full: bool = False) -> tuple:
+        """The run_episode job of training episode ``n`` (0-based) with weights ``actor`` (2, F)."""
+        return (self.seed, self.indices[n], tuple(self.options.tiers), actor, (self.seed, n, 1), full)
 
     def policy(self) -> Policy:
         """The current weights as a Policy, with a description of the training (no timings: the same seed
