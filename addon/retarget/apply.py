@@ -88,18 +88,27 @@ def catcher_frame(armature, bones: dict) -> Matrix:
     return m
 
 
-def rig_rest(armature, bones: dict, frame: Matrix) -> solve.RigRest:
-    """The mapped bones' rest matrices and tails in the catcher frame ``frame`` (world matrix)."""
+def rig_rest(armature, bones: dict, frame: Matrix, *, posed: bool = False) -> solve.RigRest:
+    """The mapped bones' rest matrices and tails in the catcher frame ``frame`` (world matrix).
+
+    posed: also read the bones' current (evaluated) pose matrices as ``RigRest.pose``; call it with the
+    mapped bones' own channels at rest (``bake_retargeted_take`` does)."""
     to_frame = frame.inverted() @ armature.matrix_world
     rot = _rotation(to_frame)
-    mats, tails = [], []
+    mats, tails, pose = [], [], []
     for body in BODY_NAMES:
         bone = armature.data.bones[bones[body]]
         m = (rot @ _rotation(bone.matrix_local)).to_4x4()
         m.translation = to_frame @ bone.head_local
         mats.append(_np(m))
         tails.append(list(to_frame @ bone.tail_local))
-    return solve.RigRest(matrices=np.array(mats), tails=np.array(tails))
+        if posed:
+            pm = armature.pose.bones[bone.name].matrix
+            p = (rot @ _rotation(pm)).to_4x4()
+            p.translation = to_frame @ pm.translation
+            pose.append(_np(p))
+    return solve.RigRest(matrices=np.array(mats), tails=np.array(tails),
+                         pose=np.array(pose) if posed else None)
 
 
 def _rotation_mode(pb) -> str:
@@ -216,7 +225,6 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
     if not (math.isfinite(key_tolerance) and key_tolerance >= 0):
         raise ValueError(f"key tolerance {key_tolerance!r} must be 0 or more")
     frame = frame if frame is not None else catcher_frame(armature, bones)
-    poses = solve.retarget(result, rig_rest(armature, bones, frame), source_tails(), options)
     frame_start = scene.frame_start if frame_start is None else int(frame_start)
     name = name or bake.next_take_name()
     n = len(result.times)
@@ -236,14 +244,17 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
         for prop, value in (props.items() if pb is not None else ()):
             saved_props[(bone, prop)] = pb.get(prop)
             pb[prop] = type(pb[prop])(value) if prop in pb else value
-    for body in BODY_NAMES:
+    for body in BODY_NAMES:                 # mapped channels to rest; unmapped bones keep their pose
         pb = armature.pose.bones[bones[body]]
         pb.location = (0.0, 0.0, 0.0)
         pb.scale = (1.0, 1.0, 1.0)
         if pb.rotation_mode == 'AXIS_ANGLE':
             pb.rotation_mode = 'QUATERNION'
+        pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+        pb.rotation_euler = (0.0, 0.0, 0.0)
     context.view_layer.update()
     try:
+        poses = solve.retarget(result, rig_rest(armature, bones, frame, posed=True), source_tails(), options)
         errors = {}
         channels = solve_local_poses(armature, bones, poses, frame, context=context, errors=errors)
     except Exception:

@@ -65,20 +65,34 @@ class RetargetOptions:
 class RigRest:
     """Rest pose of the target's mapped bones in the catcher frame, rows in BODY_NAMES order.
 
-    matrices: (15, 4, 4) bone rest matrices (orthonormal rotation, head position in m).
-    tails: (15, 3) m bone tails.
+    matrices: (15, 4, 4) bone rest matrices (orthonormal rotation, head position in m): the rotations
+    and rolls the retargeting starts from.
+    tails: (15, 3) m bone tails at rest.
+    pose: optional (15, 4, 4) matrices of the mapped bones with their own channels at rest but the
+    unmapped bones as they are posed now (spine segments, hip joints, a moved root control...). Joint
+    offsets are taken from it, because unmapped bones keep their pose in the take. Default: ``matrices``.
     """
 
     matrices: np.ndarray
     tails: np.ndarray
+    pose: np.ndarray | None = None
 
     @property
     def heads(self) -> np.ndarray:
+        """(15, 3) joint positions the retargeting starts from (the reference pose)."""
+        return (self.matrices if self.pose is None else self.pose)[:, :3, 3]
+
+    @property
+    def rest_heads(self) -> np.ndarray:
         return self.matrices[:, :3, 3]
 
     @property
     def rotations(self) -> np.ndarray:
         return self.matrices[:, :3, :3]
+
+    @property
+    def pose_rotations(self) -> np.ndarray:
+        return (self.matrices if self.pose is None else self.pose)[:, :3, :3]
 
 
 @dataclass
@@ -194,7 +208,7 @@ def rest_alignment(source_dirs, rig: RigRest, *, align: bool = True) -> np.ndarr
     """(15, 3, 3) A_b: for limbs the shortest rotation from the catcher's rest segment to the rig's."""
     a = np.broadcast_to(np.eye(3), (len(BODY_NAMES), 3, 3)).copy()
     if align:
-        target_dirs = segment_directions(rig.heads, rig.tails)
+        target_dirs = segment_directions(rig.rest_heads, rig.tails)
         for name in LIMBS:
             i = INDEX[name]
             a[i] = arc(source_dirs[i], target_dirs[i])
@@ -206,7 +220,7 @@ def forward_kinematics(rotations, root, rig: RigRest) -> np.ndarray:
     rest offsets (unmapped bones in between stay at rest relative to their mapped ancestor)."""
     heads = np.empty(rotations.shape[:2] + (3,))
     heads[:, 0] = root
-    rest_rot, rest_pos = rig.rotations, rig.heads
+    rest_rot, rest_pos = rig.pose_rotations, rig.heads
     for name in BODY_NAMES[1:]:
         i, p = INDEX[name], INDEX[PARENT[name]]
         offset = rest_rot[p].T @ (rest_pos[i] - rest_pos[p])     # in the parent bone's frame
@@ -279,7 +293,7 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
         for side in sides:
             i = INDEX[f"hand.{side}"]
             contact = q[catch, i].T @ (ball[catch] - pos[catch, i])          # ball in the catcher's hand
-            ratio = hand_length(rig.heads, rig.tails, side) / hand_length(pos0, source_tails, side)
+            ratio = hand_length(rig.rest_heads, rig.tails, side) / hand_length(pos0, source_tails, side)
             at_ball = pos[:, i] + (1.0 - ratio) * (q[:, i] @ contact)
             goals[side] = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
         lean = reach_assist(heads, goals, rig)
