@@ -16,8 +16,9 @@ Output folder::
                                per take)
     frames/<name>/frame_NNNN.png   with --render (or video/<name>.mp4 with --video)
 
-A take is finished when its JSON says "ok", every file it lists exists and its settings (throw, seeds,
-strategy, fps, render options) match this run's; ``--resume`` skips finished takes. The take JSON is
+A take is finished when its JSON says "ok", every file it lists exists (and its own .blend, unless the
+run writes one file for all) and its settings (throw, seeds, strategy, schedule, fps, render options)
+match this run's; ``--resume`` skips finished takes. The take JSON is
 written last (atomically), so an interrupted take is never mistaken for a finished one.
 """
 
@@ -425,7 +426,7 @@ def settings_of(job: TakeJob, opts: BatchOptions) -> dict:
     """What a finished take must match to be skipped by --resume."""
     return {"throw": job.throw.to_dict(), "seed": job.seed, "strategy": job.strategy, "fps": opts.fps,
             "schedule": job.schedule, "policy": job.policy,
-            "render": opts.render.to_dict() if opts.render else None, "single_file": opts.single_file}
+            "render": opts.render.to_dict() if opts.render else None}
 
 
 class Layout:
@@ -468,12 +469,18 @@ def finished_take(layout: Layout, job: TakeJob, opts: BatchOptions) -> dict | No
     if data.get("status") != "ok" or data.get("settings") != json.loads(json.dumps(settings_of(job, opts))):
         return None
     files = data.get("files", {})
-    listed = [files.get("blend"), files.get("result")] + list(files.get("frames", [])) + [files.get("video")]
-    if opts.single_file:
-        listed.remove(files.get("blend"))
+    listed = [files.get("result")] + list(files.get("frames", [])) + [files.get("video")]
     for f in listed:
         if f and not (layout.out / f).exists():
             return None
+    if not files.get("result"):
+        return None
+    if not opts.single_file:             # its own .blend (a single file is rebuilt from the results anyway)
+        if not layout.blend(job.name).exists():
+            return None
+        data["files"] = dict(files, blend=layout.rel(layout.blend(job.name)))
+    else:
+        data["files"] = dict(files, blend=layout.rel(layout.single_blend()))
     return data
 
 

@@ -241,3 +241,17 @@ def test_engine_ids(cli):
     for name in ("WORKBENCH", "EEVEE", "CYCLES"):
         r.engine = render.engine_id(name)          # raises TypeError for an unknown engine
         assert r.engine == render.engine_id(name)
+
+
+def test_single_file_from_finished_takes(cli, capfd, tmp_path, bpy_session):
+    """A --single-file --resume run over takes made one file each simulates nothing and writes the file."""
+    out = tmp_path / "f"
+    code, info, err = run(cli, capfd, "batch", "--count", 2, "--seed", SUITE_SEED, "--out", out, "--fps", 8)
+    assert code == 0, err
+    code, info, err = run(cli, capfd, "batch", "--count", 2, "--seed", SUITE_SEED, "--out", out, "--fps", 8,
+                          "--single-file", "--resume")
+    assert code == 0 and (info["done"], info["skipped"]) == (0, 2), err
+    bpy_session.ops.wm.open_mainfile(filepath=str(out / "batch.blend"))
+    assert len(bpy_session.data.scenes) == 2
+    takes = json.loads((out / "summary.json").read_text())["takes"]
+    assert {t["files"]["blend"] for t in takes} == {"batch.blend"}
