@@ -294,6 +294,15 @@ def cmd_batch(a) -> int:
     jobs = _with_schedule(jobs, a)
     opts = batch.BatchOptions(out=Path(a.out), fps=a.fps, render=_render_opts(a), single_file=a.single_file,
                               blend_name=a.blend_name, resume=a.resume, jobs=a.jobs, summary_name=a.summary)
+    if a.list:
+        layout = batch.Layout(opts.out, opts.blend_name)
+        takes = [{"name": j.name, "seed": j.seed, **{k: j.info[k] for k in ("suite_seed", "index", "tier")
+                                                    if k in j.info},
+                  "finished": batch.finished_take(layout, j, opts) is not None} for j in jobs]
+        log(f"batch --list: {len(takes)} takes, {sum(t['finished'] for t in takes)} finished in {opts.out}")
+        emit({"command": "batch", "list": True, "n": len(takes), "finished": sum(t["finished"] for t in takes),
+              "takes": takes})
+        return 0
     batch.check_writable(opts.out)
     log(f"batch: {len(jobs)} takes into {opts.out} ({a.jobs} worker{'s' if a.jobs > 1 else ''}"
         f"{', rendering with ' + a.engine if a.render else ''})")
@@ -561,6 +570,8 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--resume", action="store_true", help="skip takes that are already finished")
     b.add_argument("--jobs", type=_positive_int, default=1, help="simulation worker processes")
     b.add_argument("--summary", type=_check_name, default="summary.json", help="summary file name")
+    b.add_argument("--list", action="store_true",
+                   help="only list the takes (name, tier, seed, finished or not); simulate nothing")
     _add_render(b)
     b.set_defaults(run=cmd_batch)
 

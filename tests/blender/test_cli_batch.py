@@ -78,6 +78,8 @@ def test_batch_render_summary_and_resume(cli, core, capfd, tmp_path):
     # Delete one take's .blend: --resume redoes only that one.
     stamps = {t["name"]: (out / "takes" / f"{t['name']}.json").stat().st_mtime_ns for t in takes}
     (out / takes[1]["files"]["blend"]).unlink()
+    code, listed, _ = run(cli, capfd, *args, "--list")
+    assert [t["finished"] for t in listed["takes"]] == [True, False, True]
     code, info, err = run(cli, capfd, *args, "--resume")
     assert code == 0, err
     assert (info["done"], info["skipped"], info["failed"]) == (1, 2, 0)
@@ -85,6 +87,8 @@ def test_batch_render_summary_and_resume(cli, core, capfd, tmp_path):
     for t in takes:
         changed = (out / "takes" / f"{t['name']}.json").stat().st_mtime_ns != stamps[t["name"]]
         assert changed == (t["name"] == takes[1]["name"])
+    code, listed, _ = run(cli, capfd, *args, "--list")
+    assert code == 0 and listed["finished"] == 3 and [t["name"] for t in listed["takes"]] == [t["name"] for t in takes]
     resumed = json.loads((out / "summary.json").read_text())["takes"]
     assert [(t["name"], t["outcome"], t["keys_sha1"]) for t in resumed] == \
         [(t["name"], t["outcome"], t["keys_sha1"]) for t in takes]
