@@ -275,6 +275,7 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
     info = bake.result_info(result, take=name, frame_start=frame_start, catch_frame=catch_frame)
     info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
                         "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance,
+                        "proportions": poses.proportions, "max_lean_deg": round(math.degrees(poses.max_lean), 2),
                         "max_joint_error": round(max(errors.values()), 4),
                         "worst_bone": bones[max(errors, key=errors.get)]}
     action[bake.RESULT_PROPERTY] = json.dumps(info)

@@ -104,6 +104,8 @@ class Retargeted:
     scale: float
     hand_weight: np.ndarray   # (F,) blend of the hand-to-ball IK (0: rotations only, 1: at the ball)
     ik_sides: tuple           # hands moved to the ball ("L", "R")
+    proportions: dict = None  # rig / catcher length ratios (see ``proportions``)
+    max_lean: float = 0.0     # rad, largest torso lean added by ``reach_assist``
 
 
 # ---- small vector helpers ---------------------------------------------------------------------------
@@ -197,6 +199,23 @@ def leg_length(heads) -> float:
     return total / 2.0
 
 
+def proportions(rig_heads, source_heads) -> dict:
+    """Length ratios rig / catcher: leg (hip-knee-ankle), arm (shoulder-elbow-wrist), trunk (hips to
+    the base of the neck). For the follow-up that scales the simulated character to the rig."""
+    def arm(h):
+        return np.mean([np.linalg.norm(h[INDEX[f]] - h[INDEX[u]]) + np.linalg.norm(h[INDEX[w]] - h[INDEX[f]])
+                        for u, f, w in ARMS.values()])
+
+    def trunk(h):
+        hips = (h[INDEX["thigh.L"]] + h[INDEX["thigh.R"]]) / 2.0
+        return np.linalg.norm(h[INDEX["head"]] - hips)
+
+    rig_heads, source_heads = np.asarray(rig_heads, float), np.asarray(source_heads, float)
+    return {"leg": round(leg_length(rig_heads) / leg_length(source_heads), 4),
+            "arm": round(float(arm(rig_heads) / arm(source_heads)), 4),
+            "trunk": round(float(trunk(rig_heads) / trunk(source_heads)), 4)}
+
+
 def hand_length(heads, tails, side: str) -> float:
     i = INDEX[f"hand.{side}"]
     return float(np.linalg.norm(np.asarray(tails)[i] - np.asarray(heads)[i]))
@@ -286,6 +305,7 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
     sides = catching_sides(result) if options.hand_to_ball else ()
     catch = result.catch_frame
     torso = INDEX["torso"]
+    max_lean = 0.0
     if sides and catch is not None and np.any(weight > 0):
         catch = min(int(catch), n - 1)
         ball = np.asarray(result.ball_pos, float)
@@ -298,12 +318,14 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
             goals[side] = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
         lean = reach_assist(heads, goals, rig)
         if lean is not None:
+            max_lean = float(np.max(np.arccos(np.clip((np.trace(lean, axis1=1, axis2=2) - 1.0) / 2.0, -1, 1))))
             rot[:, torso] = lean @ rot[:, torso]
             heads = forward_kinematics(rot, root, rig)
         for side, goal in goals.items():
             apply_ik(ARMS[side], goal, rot[:, torso] @ (rig.rotations[torso].T @ -FORWARD))
         heads = forward_kinematics(rot, root, rig)
-    return Retargeted(rotations=rot, heads=heads, scale=scale, hand_weight=weight, ik_sides=tuple(sides))
+    return Retargeted(rotations=rot, heads=heads, scale=scale, hand_weight=weight, ik_sides=tuple(sides),
+                      proportions=proportions(rig.heads, pos0), max_lean=max_lean)
 
 
 def axis_angle(axis, angle) -> np.ndarray:

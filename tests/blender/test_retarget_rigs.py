@@ -444,3 +444,59 @@ def test_step_tier_catch_keeps_stance_feet_planted(bpy_session, catch_addon):
     f = take.catch_frame - take.frame_start
     hand = {"left": "mixamorig:LeftHand", "right": "mixamorig:RightHand"}.get(result.strategy, "mixamorig:RightHand")
     assert segment_distance(s["ball"][f], *s[hand][f]) <= HAND_TOLERANCE
+
+
+def deform_only_rig(bpy, context, rig, name="RigifyDeform"):
+    """The deform skeleton of a generated Rigify rig as its own armature, as game exports make it: every
+    DEF bone parented to its nearest DEF ancestor (through the ORG bone of the same name), no constraints."""
+    src = {b.name: (b.head_local.copy(), b.tail_local.copy(), b.parent.name if b.parent else None)
+           for b in rig.data.bones}
+    rolls = {}
+    context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode='EDIT')
+    for eb in rig.data.edit_bones:
+        if eb.name.startswith("DEF-"):
+            rolls[eb.name] = eb.roll
+    bpy.ops.object.mode_set(mode='OBJECT')
+
+    def def_parent(name):
+        p = src[name][2]
+        while p is not None:
+            for cand in (p, "DEF-" + p[4:] if p.startswith(("ORG-", "MCH-")) else p):
+                if cand.startswith("DEF-") and cand in src and cand != name:
+                    return cand
+            p = src[p][2]
+        return None
+
+    arm = bpy.data.objects.new(name, bpy.data.armatures.new(name))
+    context.scene.collection.objects.link(arm)
+    context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    for n, roll in rolls.items():
+        eb = arm.data.edit_bones.new(n)
+        eb.head, eb.tail, eb.roll = src[n][0], src[n][1], roll
+    for n in rolls:
+        p = def_parent(n)
+        if p is not None:
+            arm.data.edit_bones[n].parent = arm.data.edit_bones[p]
+    bpy.ops.object.mode_set(mode='OBJECT')
+    for pb in arm.pose.bones:
+        pb.rotation_mode = 'QUATERNION'
+    return arm
+
+
+def test_rigify_deform_only_rig(bpy_session, catch_addon, rigify_blend):
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = append_rig(bpy, context, rigify_blend, "RigifyRig")
+    arm = deform_only_rig(bpy, context, rig)
+    bpy.data.objects.remove(rig)
+    assert arm.data.bones["DEF-thigh.L"].parent.name == "DEF-spine"
+    place_throw(context, arm, (-0.35, 0.0, 1.25))
+    take = generate_on(context, arm)
+    info = take["info"]["retarget"]
+    assert info["preset"] == "rigify_def"
+    assert info["max_joint_error"] < 0.005, info
+    check_take(context, take, hand_bones={"L": "DEF-hand.L", "R": "DEF-hand.R"},
+               foot_bones=("DEF-foot.L", "DEF-foot.R"), mapped=info["bones"])
