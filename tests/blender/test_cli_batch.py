@@ -259,3 +259,19 @@ def test_single_file_from_finished_takes(cli, capfd, tmp_path, bpy_session):
     assert len(bpy_session.data.scenes) == 2
     takes = json.loads((out / "summary.json").read_text())["takes"]
     assert {t["files"]["blend"] for t in takes} == {"batch.blend"}
+
+
+def test_delegated_commands(cli, capfd):
+    """eval, compare and train run the same code as python -m sim_core / the mocap compare command."""
+    code, info, err = run(cli, capfd, "eval", "--n", 2, "--seed", 5, "--tier", "reach", "--quiet")
+    assert code == 0, err
+    assert info["n"] == 2 and set(info["by_tier"]) == {"reach"}
+    mocap = os.path.join(os.path.dirname(__file__), "..", "data", "mocap", "cmu_141_11_throw_catch_60fps.bvh")
+    code, info, err = run(cli, capfd, "compare", "--mocap", mocap)
+    assert code == 0, err
+    assert info["mocap_frames"] > 0
+    code, info, _ = run(cli, capfd, "compare")
+    assert code == 2 and "error" in info
+    code = cli.main(["train", "--help"])
+    capfd.readouterr()
+    assert code == (0 if cli._core_has("train") else 2)   # sim_core's train parser, or "not available yet"
