@@ -505,7 +505,7 @@ def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
     out = {"count": count, "cpus": os.cpu_count(), "render": False}
     if hasattr(os, "getloadavg"):
         out["load_average_before"] = round(os.getloadavg()[0], 2)
-    out["parallel_capacity_2"] = parallel_capacity(2)
+    capacity = [parallel_capacity(2)]
     for jobs in jobs_list:
         tmp = Path(tempfile.mkdtemp(prefix="catch_bench_"))
         try:
@@ -518,6 +518,8 @@ def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
             out[f"jobs{jobs}_failed"] = report.failed
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
+        capacity.append(parallel_capacity(2))
+    out["parallel_capacity_2"] = capacity          # before, between and after the runs
     if "jobs1_seconds" in out and "jobs2_seconds" in out:
         out["speedup_jobs2"] = round(out["jobs1_seconds"] / out["jobs2_seconds"], 2)
     return out
