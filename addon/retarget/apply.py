@@ -58,7 +58,10 @@ def _rotation(m: Matrix) -> Matrix:
 
 
 def catcher_frame(armature, bones: dict) -> Matrix:
-    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name."""
+    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name.
+
+    From the rest pose and the object transform, then moved with the pelvis bone's parent as posed now
+    (call after a depsgraph update)."""
     mw = armature.matrix_world
     sx, sy, sz = mw.to_scale()
     if max(abs(sx), abs(sy), abs(sz)) > 1.001 * min(abs(sx), abs(sy), abs(sz)):
@@ -85,6 +88,28 @@ def catcher_frame(armature, bones: dict) -> Matrix:
     m = Matrix.Identity(4)
     m.col[0][:3], m.col[1][:3], m.col[2][:3] = x, y, z
     m.translation = (hips.x, hips.y, floor)
+    return _placed_by_root_parent(armature, bones, m)
+
+
+def _placed_by_root_parent(armature, bones: dict, frame: Matrix) -> Matrix:
+    """``frame`` moved with the pelvis bone's parent as it is posed now (turns about Z and translation
+    only): a rig placed with a root control (Rigify's ``root``) catches where it stands."""
+    bone = armature.data.bones[bones["pelvis"]]
+    if bone.parent is None:
+        return frame
+    parent = armature.pose.bones[bone.parent.name]
+    mw = armature.matrix_world
+    delta = mw @ parent.matrix @ bone.parent.matrix_local.inverted() @ mw.inverted()   # world
+    origin = delta @ frame.translation
+    x = delta.to_3x3() @ frame.col[0].to_3d()
+    x = Vector((x.x, x.y, 0.0))
+    if x.length < 1e-6:
+        return frame
+    x.normalize()
+    z = Vector((0.0, 0.0, 1.0))
+    m = Matrix.Identity(4)
+    m.col[0][:3], m.col[1][:3], m.col[2][:3] = x, z.cross(x), z
+    m.translation = origin
     return m
 
 

@@ -500,3 +500,24 @@ def test_rigify_deform_only_rig(bpy_session, catch_addon, rigify_blend):
     assert info["max_joint_error"] < 0.005, info
     check_take(context, take, hand_bones={"L": "DEF-hand.L", "R": "DEF-hand.R"},
                foot_bones=("DEF-foot.L", "DEF-foot.R"), mapped=info["bones"])
+
+
+def test_rigify_placed_with_its_root_control(bpy_session, catch_addon, rigify_blend):
+    """The character is moved and turned with Rigify's root control, not the object: it still catches."""
+    from mathutils import Quaternion
+
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = append_rig(bpy, context, rigify_blend, "RigifyRig")
+    root = rig.pose.bones["root"]
+    root.location = (0.8, -1.2, 0.0)                     # the root bone lies along +Y, its Z is up
+    root.rotation_quaternion = Quaternion((0.0, 0.0, 1.0), math.radians(35.0))
+    context.view_layer.update()
+    moved = np.array(rig.matrix_world @ rig.pose.bones["torso"].head)
+    assert np.linalg.norm(moved[:2] - np.array(rig.data.bones["torso"].head_local[:2])) > 0.5
+    place_throw(context, rig, (-0.35, 0.0, 1.25))
+    take = generate_on(context, rig)
+    info = take["info"]["retarget"]
+    check_take(context, take, hand_bones={"L": "DEF-hand.L", "R": "DEF-hand.R"},
+               foot_bones=("DEF-foot.L", "DEF-foot.R"), mapped=info["bones"])
