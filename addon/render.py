@@ -202,7 +202,7 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
             bg.inputs["Color"].default_value = (*world.color, 1.0)
             bg.inputs["Strength"].default_value = 0.6
         sun = _tag(bpy.data.objects.new(SUN_NAME, bpy.data.lights.new(SUN_NAME, 'SUN')), scene)
-        sun.data.energy = 3.0
+        sun.data.energy = 2.0
         sun.rotation_euler = (math.radians(40), 0.0, math.radians(-60))
 
     mesh = bpy.data.meshes.new(FLOOR_NAME)
@@ -210,7 +210,7 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     bmesh.ops.create_circle(bm, cap_ends=True, segments=64, radius=FLOOR_RADIUS)
     bm.to_mesh(mesh)
     bm.free()
-    mesh.materials.append(_material("Catch Floor", (1.0, 1.0, 0.97, 1.0)))
+    mesh.materials.append(_material("Catch Floor", (0.8, 0.8, 0.78, 1.0)))
     floor = _tag(bpy.data.objects.new(FLOOR_NAME, mesh), scene)
     floor.matrix_world = armature.matrix_world.copy()
     floor.location.z = armature.matrix_world.translation.z
