@@ -205,6 +205,7 @@ def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *,
     ``tolerance`` > 0 each bone keeps only the frames that ``solve.reduce_keys`` needs (quaternion
     components and metres; radians for Euler)."""
     curves = []
+    unit = float(np.linalg.norm(_np(armature.matrix_world)[:3, 0]))          # m per armature unit
     for body in BODY_NAMES:
         name = bones[body]
         pb = armature.pose.bones[name]
@@ -215,7 +216,7 @@ def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *,
             rot_path, rot = "rotation_quaternion", quat
         else:
             rot_path, rot = "rotation_euler", _euler_keys(quat, mode)
-        columns = [rot] + ([loc] if loc is not None else [])
+        columns = [rot] + ([loc * unit] if loc is not None else [])         # root location in metres
         keep = solve.reduce_keys(np.hstack(columns), tolerance) if tolerance > 0 else np.arange(len(frames))
         if loc is not None:
             curves += [(f"{base}.location", k, name, loc[keep, k], frames[keep]) for k in range(3)]
