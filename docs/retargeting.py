@@ -66,7 +66,8 @@ def mannequin(bpy, rig):
     bm = bmesh.new()
     deform = bm.verts.layers.deform.verify()
     for bone in rig.data.bones:
-        if not bone.use_deform or any(k in bone.name for k in FACE) or bone.name.startswith("DEF-palm"):
+        part = bone.name.removeprefix("DEF-")
+        if not bone.use_deform or part.startswith(FACE) or part.startswith("palm"):
             continue
         head, tail = bone.head_local, bone.tail_local
         length = (tail - head).length
