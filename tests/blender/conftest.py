@@ -90,3 +90,22 @@ def core(catch_addon):
 def pytest_report_header(config):
     return f"catch_motion Blender tests: BLENDER_USER_RESOURCES={os.environ['BLENDER_USER_RESOURCES']}"
 
+
+
+_EXIT_STATUS = 0
+
+
+def pytest_sessionfinish(session, exitstatus):
+    global _EXIT_STATUS
+    _EXIT_STATUS = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """Leave without the interpreter's teardown once pytest has reported: the bpy 4.2 module crashes
+    (segmentation fault) while Python shuts down after a passing run, which would fail the run."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS)
