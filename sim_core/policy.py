@@ -13,12 +13,14 @@ it gets the joint grid; d_ball and d_com enter additively. That keeps F = 51 per
 learn from 600 episodes; d_com's grid spans 0-2 m so nothing changes when the catcher walks.
 
 Actor: a linear preference per deciding phase, ``h = actor[phase] . phi``; move on with probability
-sigmoid(h) (the two-action softmax with the stay preference fixed at 0). Greedy (evaluation): move on
-iff h > 0. Critic: ``V = critic[phase] . phi``. The learning itself is in ``train.py``.
+sigmoid(h) (the two-action softmax with the stay preference fixed at 0). Deterministic use (evaluation,
+the planner): move on at the decision where the stochastic policy would have moved on, since the phase
+began, with probability at least ``quantile`` (stored in the file; 0.5 = its median switching time); or
+plain argmax (h > 0). Critic: ``V = critic[phase] . phi``. The learning itself is in ``train.py``.
 
 Policy file (``.npz`` without pickle, written with fixed zip timestamps so the same weights give the same
 bytes): arrays ``format`` (str, "catch_motion.policy"), ``version`` (int, FORMAT_VERSION), ``features``
-(K,) the feature layout, ``actor`` and ``critic`` (2, F) float64, ``meta`` (str, a JSON object: how it
+(K,) the feature layout, ``rule`` (2,) [decision interval s, quantile], ``actor`` and ``critic`` (2, F) float64, ``meta`` (str, a JSON object: how it
 was trained). ``Policy.load`` checks all of that and raises ValueError naming the file; there is no
 fallback to another policy.
 """
@@ -43,15 +45,14 @@ DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "rigs" / "policies" / 
 DECISION_INTERVAL = 0.040            # s between decisions (5 controller ticks of 8 ms)
 DECIDING = ("ready", "reaching")      # phases in which the policy chooses stay / move on
 STATE_NAMES = ("d_ball", "t_ball", "d_hand", "d_com")
-GREEDY = ("median", "argmax")        # deterministic decision rules (see PolicySchedule)
-MEDIAN = math.log(0.5)
+GREEDY = ("quantile", "argmax")      # deterministic decision rules (see PolicySchedule)
 
 T_CENTRES = np.linspace(0.0, 1.4, 8)      # s, t_ball
 HAND_CENTRES = np.linspace(0.0, 0.6, 5)   # m, d_hand
 BALL_CENTRES = np.linspace(0.0, 8.0, 5)   # m, d_ball
 COM_CENTRES = np.linspace(0.0, 2.0, 5)    # m, d_com
 N_FEATURES = 1 + T_CENTRES.size * HAND_CENTRES.size + BALL_CENTRES.size + COM_CENTRES.size
-ARRAY_NAMES = ("format", "version", "features", "actor", "critic", "meta")
+ARRAY_NAMES = ("format", "version", "features", "rule", "actor", "critic", "meta")
 
 
 def feature_layout() -> np.ndarray:
@@ -88,12 +89,14 @@ def sigmoid(h: float) -> float:
 @dataclass
 class Policy:
     """Weights of the timing policy. actor, critic: (len(DECIDING), N_FEATURES) float64; meta: a JSON-ready
-    dict describing how it was made; name: provenance string used in results."""
+    dict describing how it was made; name: provenance string used in results; quantile: the deterministic
+    rule moves on once the stochastic policy would have with this probability (see PolicySchedule)."""
 
     actor: np.ndarray
     critic: np.ndarray
     meta: dict = field(default_factory=dict)
     name: str = "policy:untrained"
+    quantile: float = 0.5
 
     @classmethod
     def untrained(cls, bias: float = 0.0) -> "Policy":
@@ -118,6 +121,7 @@ class Policy:
             "format": np.array(FORMAT),
             "version": np.array(FORMAT_VERSION, dtype=np.int64),
             "features": feature_layout(),
+            "rule": np.array([DECISION_INTERVAL, self.quantile], dtype=np.float64),
             "actor": np.ascontiguousarray(self.actor, dtype=np.float64),
             "critic": np.ascontiguousarray(self.critic, dtype=np.float64),
             "meta": np.array(json.dumps(self.meta, sort_keys=True)),
@@ -158,7 +162,7 @@ class Policy:
         if not isinstance(meta, dict):
             raise ValueError(f"policy file {path}: array 'meta' is not a JSON object")
         name = f"policy:{path.name}#{hashlib.sha256(raw).hexdigest()[:12]}"
-        return cls(arrays["actor"].copy(), arrays["critic"].copy(), meta, name)
+        return cls(arrays["actor"].copy(), arrays["critic"].copy(), meta, name, float(arrays["rule"][1]))
 
 
 def _read_arrays(path: Path, raw: bytes) -> dict:
@@ -197,6 +201,14 @@ def _check_arrays(path: Path, a: dict) -> None:
     if a["features"].shape != layout.shape or not np.array_equal(a["features"], layout):
         bad(f"feature layout {a['features'].shape} differs from this version's {layout.shape}; "
             "train the policy again")
+    rule = a["rule"]
+    if rule.dtype != np.float64 or rule.shape != (2,) or not np.all(np.isfinite(rule)):
+        bad(f"array 'rule' must be 2 finite float64 numbers (decision interval s, quantile), not {rule.shape} "
+            f"{rule.dtype}")
+    if rule[0] != DECISION_INTERVAL:
+        bad(f"it decides every {rule[0]:g} s, this Catch Motion every {DECISION_INTERVAL:g} s; train it again")
+    if not 0.0 < rule[1] < 1.0:
+        bad(f"quantile {rule[1]:g} in array 'rule' must be between 0 and 1")
     shape = (len(DECIDING), N_FEATURES)
     for name in ("actor", "critic"):
         if a[name].dtype != np.float64:
@@ -232,17 +244,25 @@ class PolicySchedule:
     """Phase timing by a policy, for ``Episode`` (the schedule interface of planner.FixedSchedule).
 
     ``move_on(phase, t_ball, d_hand, d_com, d_ball=, t=)`` is asked every controller tick; the policy
-    decides only every DECISION_INTERVAL s (other ticks: stay). ``rng`` None = greedy (deterministic,
-    for use); a numpy Generator = stochastic (training exploration). ``record`` keeps every decision in
-    ``log`` as (t s, phase index, state (4,), moved) for the learner.
+    decides only every DECISION_INTERVAL s (other ticks: stay). ``rng`` None = deterministic (for use);
+    a numpy Generator = stochastic (training exploration: move on with probability sigmoid(h)).
+    Deterministic rules (``greedy``): "quantile" moves on once the running product of (1 - sigmoid(h))
+    over the phase's decisions has fallen to 1 - ``quantile`` (default: the policy's own), i.e. when the
+    stochastic policy would have moved on with that probability; "argmax" moves on iff h > 0 (a policy
+    that learned a moderate per-decision hazard may then never move on). ``record`` keeps every decision
+    in ``log`` as (t s, phase index, state (4,), moved) for the learner.
     """
 
     full_state = True    # Episode passes d_ball and t as keywords to schedules that say so
 
     def __init__(self, policy: Policy, rng: np.random.Generator | None = None, record: bool = False,
-                 greedy: str = "median"):
+                 greedy: str = "quantile", quantile: float | None = None):
         if greedy not in GREEDY:
             raise ValueError(f"greedy {greedy!r} must be one of {', '.join(GREEDY)}")
+        quantile = policy.quantile if quantile is None else quantile
+        if not 0.0 < quantile < 1.0:
+            raise ValueError(f"quantile {quantile!r} must be between 0 and 1")
+        self.stay_limit = math.log1p(-quantile)
         self.policy, self.rng, self.record, self.greedy = policy, rng, record, greedy
         self.name = policy.name
         self.log: list[tuple[float, int, tuple, bool]] = []
@@ -284,7 +304,7 @@ class PolicySchedule:
             moved = bool(h > 0.0)
         else:
             self._stay_log += math.log1p(-sigmoid(h)) if h < 30 else -30.0
-            moved = bool(self._stay_log <= MEDIAN)
+            moved = bool(self._stay_log <= self.stay_limit)
         if self.record:
             self.log.append((float(t) if t is not None else math.nan, DECIDING.index(phase), state, moved))
         return moved

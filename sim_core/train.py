@@ -48,12 +48,16 @@ class TrainOptions:
     """Learning parameters. alpha_actor, alpha_critic: step sizes; gamma: discount per decision; lam:
     eligibility-trace decay; reward_scale: multiplies the thesis rewards; init_bias: the actor's initial
     move-on preference (sigmoid(-2) = 12 % per 40 ms decision); shaping: "none" | "potential";
-    potential_scale: (scaled reward)/m of the shaping potential; tiers: suite tiers the throws cycle
+    potential_scale: (scaled reward)/m of the shaping potential; temperature: (first, last) exploration
+    temperature tau, linear over the episodes: the training policy moves on with probability
+    sigmoid(h / tau) (1 = the policy itself; lower = closer to its deterministic use); critic_warmup:
+    the first episodes only train the critic (the actor keeps its starting weights); quantile: written
+    into the policy file, the deterministic rule's switching probability (no effect on learning); tiers: suite tiers the throws cycle
     through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
     n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
 
-    alpha_actor: float = 0.1
-    alpha_critic: float = 0.1
+    alpha_actor: float = 0.05
+    alpha_critic: float = 0.2
     gamma: float = 1.0
     lam: float = 0.5
     reward_scale: float = 1e-3
@@ -63,6 +67,9 @@ class TrainOptions:
     tiers: tuple = TIERS
     batch: int = 2
     chart_every: int = 20
+    temperature: tuple = (1.0, 1.0)
+    critic_warmup: int = 100
+    quantile: float = 0.5
 
     def __post_init__(self):
         if self.shaping not in SHAPINGS:
@@ -73,6 +80,10 @@ class TrainOptions:
                 raise ValueError(f"{name} {v!r} must be a positive number")
         if not (0.0 < self.gamma <= 1.0 and 0.0 <= self.lam <= 1.0):
             raise ValueError(f"gamma {self.gamma!r} must be in (0, 1] and lam {self.lam!r} in [0, 1]")
+        if len(self.temperature) != 2 or not all(0.05 <= t <= 10 for t in self.temperature):
+            raise ValueError(f"temperature {self.temperature!r} must be two numbers in [0.05, 10]")
+        if not 0.0 < self.quantile < 1.0:
+            raise ValueError(f"quantile {self.quantile!r} must be between 0 and 1")
         if self.batch < 1 or self.chart_every < 1:
             raise ValueError("batch and chart_every must be at least 1")
         bad = [t for t in self.tiers if t not in TIERS]
@@ -139,9 +150,10 @@ def decided_before_reward(ep: Episode, t: float) -> bool:
     return t < ep.plan.interception_time
 
 
-def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainOptions) -> float:
-    """Actor-critic TD(lambda) over one episode's decisions, in place on ``actor`` and ``critic`` (2, F).
-    Returns the mean |delta| (scaled reward units)."""
+def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainOptions, tau: float = 1.0,
+              learn_actor: bool = True) -> float:
+    """Actor-critic TD(lambda) over one episode's decisions, in place on ``actor`` and ``critic`` (2, F);
+    the episode explored at temperature ``tau`` (pi = sigmoid(h / tau)). Returns the mean |delta|."""
     k_max = len(episode["phase"])
     if k_max == 0:
         return 0.0
@@ -161,9 +173,10 @@ def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainO
         e_c *= decay
         e_c[ph] += phi
         e_a *= decay
-        e_a[ph] += (moved[k] - sigmoid(float(actor[ph] @ phi))) * phi
+        e_a[ph] += (moved[k] - sigmoid(float(actor[ph] @ phi) / tau)) * phi / tau
         critic += opts.alpha_critic * delta * e_c
-        actor += opts.alpha_actor * delta * e_a
+        if learn_actor:
+            actor += opts.alpha_actor * delta * e_a
         deltas.append(abs(delta))
     return float(np.mean(deltas))
 
@@ -206,19 +219,25 @@ class Trainer:
             return []
         o = self.options
         actor = self.actor.copy()
-        jobs = [self.job(n, actor) for n in range(n0, min(n0 + o.batch, self.episodes))]
+        batch = range(n0, min(n0 + o.batch, self.episodes))
+        jobs = [self.job(n, actor / self.tau(n)) for n in batch]
         results = list(self.pool.map(run_episode, jobs)) if self.pool else [run_episode(j) for j in jobs]
         entries = []
         for n, ep in enumerate(results, n0):
-            td = td_update(self.actor, self.critic, ep, o)
+            td = td_update(self.actor, self.critic, ep, o, self.tau(n), learn_actor=n >= o.critic_warmup)
             entry = {"n": n, "index": ep["index"], "tier": ep["tier"], "reward": ep["reward"],
                      "arrived": ep["arrived"], "decisions": int(len(ep["phase"])), "td_error": round(td, 4),
                      "phase_time": ep["phase_time"]}
             if n % o.chart_every == 0:
-                entry["actor"] = actor.tolist()
+                entry["actor"] = (actor / self.tau(n)).tolist()     # the weights the episode ran with
             self.history.append(entry)
             entries.append(entry)
         return entries
+
+    def tau(self, n: int) -> float:
+        """Exploration temperature of episode ``n``."""
+        first, last = self.options.temperature
+        return first + (last - first) * n / max(self.episodes - 1, 1)
 
     def job(self, n: int, actor: np.ndarray, full: bool = False) -> tuple:
         """The run_episode job of training episode ``n`` (0-based) with weights ``actor`` (2, F)."""
@@ -235,7 +254,7 @@ class Trainer:
                           "does not decline",
                 "decision_interval": DECISION_INTERVAL, "deciding_phases": list(DECIDING),
                 "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
-        return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained")
+        return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained", quantile=o.quantile)
 
     def close(self) -> None:
         if self.pool:

@@ -12,7 +12,7 @@ import pytest
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
-from sim_core.policy import (ARRAY_NAMES, DECIDING, DEFAULT_POLICY, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
+from sim_core.policy import (ARRAY_NAMES, DECIDING, DECISION_INTERVAL, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
                              PolicySchedule, feature_layout, features, load_policy)
 from sim_core.throws import ThrowSpec
 from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
@@ -24,6 +24,7 @@ QUICK = TrainOptions(chart_every=1000)
 def npz_bytes(**overrides) -> bytes:
     """A policy file's bytes with some arrays replaced (None = left out)."""
     arrays = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION), "features": feature_layout(),
+              "rule": np.array([DECISION_INTERVAL, 0.5]),
               "actor": np.zeros((len(DECIDING), N_FEATURES)), "critic": np.zeros((len(DECIDING), N_FEATURES)),
               "meta": np.array("{}")}
     arrays.update(overrides)
@@ -51,8 +52,10 @@ def test_same_seed_gives_identical_policy_bytes(tmp_path):
 
 def test_saved_policy_round_trips(tmp_path):
     p = Policy(np.arange(2.0 * N_FEATURES).reshape(2, -1), np.ones((2, N_FEATURES)), {"seed": 1})
+    p.quantile = 0.7
     q = Policy.load(p.save(tmp_path / "p.npz"))
     assert np.array_equal(q.actor, p.actor) and np.array_equal(q.critic, p.critic) and q.meta == {"seed": 1}
+    assert q.quantile == 0.7 and PolicySchedule(q).stay_limit == pytest.approx(np.log(0.3))
     assert q.name.startswith("policy:p.npz#")
     with np.load(tmp_path / "p.npz", allow_pickle=False) as z:     # a plain .npz
         assert sorted(z.files) == sorted(ARRAY_NAMES)
@@ -72,6 +75,9 @@ def test_saved_policy_round_trips(tmp_path):
     (npz_bytes(features=np.zeros(5)), "feature layout"),
     (npz_bytes(actor=np.zeros((2, N_FEATURES), np.float32)), "dtype"),
     (npz_bytes(meta=np.array("not json")), "not JSON"),
+    (npz_bytes(rule=np.array([0.1, 0.5])), "decides every 0.1 s"),
+    (npz_bytes(rule=np.array([DECISION_INTERVAL, 1.5])), "quantile"),
+    (npz_bytes(rule=np.array([DECISION_INTERVAL])), "array 'rule'"),
     (npz_bytes(meta=np.array([{"a": 1}], dtype=object)), "not a valid .npz"),      # pickled: refused
 ])
 def test_bad_policy_files_fail_clearly_naming_the_file(tmp_path, content, message):

@@ -110,7 +110,7 @@ def stacked_bars(path, bars: list[dict], labels: list[str], title: str, y_label:
     """One stacked bar per dict of ``bars`` ({key: value}), stacked in ``keys`` order with PHASE_COLOURS,
     x tick ``labels`` (every one that fits), a legend, and a title. Writes a PNG to ``path``."""
     c = Canvas(width, height)
-    box = (90, 80, width - 30, height - 90)
+    box = (90, 104, width - 30, height - 90)
     y_max = y_max or max(sum(b.get(k, 0.0) for k in keys) for b in bars) or 1.0
     _axes(c, box, y_max, y_label)
     x0, y0, x1, y1 = box
@@ -132,8 +132,8 @@ def stacked_bars(path, bars: list[dict], labels: list[str], title: str, y_label:
         c.text(width / 2, height - 30, x_label, scale=2, anchor="centre")
     lx = x0 + 200
     for k in keys:
-        c.rect(lx, 50, lx + 16, 66, PHASE_COLOURS.get(k, GREY))
-        c.text(lx + 22, 51, k, scale=2)
+        c.rect(lx, 46, lx + 16, 62, PHASE_COLOURS.get(k, GREY))
+        c.text(lx + 22, 47, k, scale=2)
         lx += 40 + len(k) * 12
     write_png(path, c.img)
 
@@ -143,7 +143,7 @@ def line_chart(path, series: list[tuple[str, np.ndarray, tuple]], title: str, y_
     """Lines (name, y values (n,), colour) over x = 1..n in ``y_range``; ``hlines`` = [(y, name, colour)]
     dashed reference lines. Writes a PNG to ``path``."""
     c = Canvas(width, height)
-    box = (110, 80, width - 30, height - 80)
+    box = (110, 104, width - 30, height - 80)
     x0, y0, x1, y1 = box
     lo, hi = y_range
     for k in range(6):
@@ -173,7 +173,7 @@ def line_chart(path, series: list[tuple[str, np.ndarray, tuple]], title: str, y_
     c.text(width / 2, 12, title, scale=3, anchor="centre")
     lx = x0 + 20
     for name, _, colour in list(series) + [(n_, None, col) for _, n_, col in hlines]:
-        c.rect(lx, 52, lx + 16, 60, colour)
-        c.text(lx + 22, 49, name)
+        c.rect(lx, 48, lx + 16, 56, colour)
+        c.text(lx + 22, 45, name)
         lx += 50 + len(name) * 12
     write_png(path, c.img)
