@@ -18,7 +18,7 @@ from sim_core.throws import ThrowSpec
 from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
 
 THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
-QUICK = TrainOptions(chart_every=1000)
+QUICK = TrainOptions(chart_every=1000, critic_warmup=1)   # the actor learns from the 2nd episode on
 
 
 def npz_bytes(**overrides) -> bytes:
