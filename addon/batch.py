@@ -41,11 +41,10 @@ import numpy as np
 from . import bake, render, scene_setup
 from ..sim_core.config import CatchConfig
 from ..sim_core.result import EpisodeResult
-from ..sim_core.throws import TIERS, ThrowSpec, suite_throw
+from ..sim_core.throws import TIERS, ThrowSpec, episode_seed, suite_throw
 
 EXTENSION_ROOT = Path(__file__).resolve().parent.parent
 WORKER_SCRIPT = Path(__file__).resolve().parent / "sim_worker.py"
-SEED_STRIDE = 100003          # simulation seed of suite take (seed, index): seed * SEED_STRIDE + index
 
 
 def log(msg: str) -> None:
@@ -82,7 +81,7 @@ def suite_jobs(seed: int, indices, *, tiers=TIERS, strategy: str = "auto") -> li
     jobs = []
     for i in indices:
         st = suite_throw(seed, i, tuple(tiers))
-        jobs.append(TakeJob(name=suite_take_name(seed, i, tiers), throw=st.throw, seed=int(seed) * SEED_STRIDE + int(i),
+        jobs.append(TakeJob(name=suite_take_name(seed, i, tiers), throw=st.throw, seed=episode_seed(seed, i),
                             strategy=strategy, arrival=tuple(st.arrival), flight_time=st.flight_time,
                             info={"suite_seed": int(seed), "index": int(i), "tier": st.tier,
                                   "tiers": list(tiers)}))

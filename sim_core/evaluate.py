@@ -11,14 +11,14 @@ import numpy as np
 from .config import CatchConfig
 from .episode import simulate
 from .result import PHASES
-from .throws import TIERS, suite_throw
+from .throws import TIERS, episode_seed, suite_throw
 
 
 def run_one(args: tuple) -> dict:
     """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes)."""
     seed, index, tiers, config, gains = args
     st = suite_throw(seed, index, tiers)
-    r = simulate(st.throw, config, seed=seed * 100003 + index, gains=gains)
+    r = simulate(st.throw, config, seed=episode_seed(seed, index), gains=gains)
     phase_time = Counter()
     for p in r.phases:
         phase_time[p["phase"]] += p["end"] - p["start"]

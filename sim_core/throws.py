@@ -137,6 +137,11 @@ def standard_suite(n: int, seed: int, tiers=TIERS, ball: BallSpec = BallSpec()) 
     return [suite_throw(seed, i, tiers, ball) for i in range(n)]
 
 
+def episode_seed(seed: int, index: int) -> int:
+    """The simulation seed of suite throw ``index`` of ``seed`` (eval, training and batches agree on it)."""
+    return int(seed) * 100003 + int(index)
+
+
 def suite_throw(seed: int, index: int, tiers=TIERS, ball: BallSpec = BallSpec()) -> SuiteThrow:
     """Throw ``index`` of the suite with ``seed``: its own generator seeded by (seed, index)."""
     rng = np.random.default_rng([int(seed), int(index)])
