@@ -13,7 +13,8 @@ class CatchConfig:
     """How to simulate a catch.
 
     fps: output frame rate of the result (frames/s), 1-240. strategy: "auto" lets the planner choose,
-    or force "left", "right" or "both". schedule: "fixed" (documented thresholds) or "policy".
+    or force "left", "right" or "both". schedule: "policy" (the learned timing policy, the default) or
+    "fixed" (the documented thresholds of gains.toml, the baseline).
     policy: path of a policy .npz for schedule "policy" ("" = the bundled default).
     f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), in (0, 1000].
     hold: s, how long the episode runs after the catch (at least 0.5 s, the design's caught rule).
@@ -22,7 +23,7 @@ class CatchConfig:
 
     fps: float = 30.0
     strategy: str = "auto"
-    schedule: str = "fixed"
+    schedule: str = "policy"
     policy: str = ""
     f_max: float = 8.0
     hold: float = 1.0
