@@ -38,7 +38,7 @@ from .config import CatchConfig
 from .episode import Episode
 from .planner import plan
 from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
-from .throws import TIERS, suite_throw
+from .throws import TIERS, episode_seed, suite_throw
 
 SHAPINGS = ("none", "potential")
 
@@ -123,7 +123,7 @@ def run_episode(job: tuple) -> dict:
     st = suite_throw(suite_seed, index, tiers)
     policy = Policy(actor, np.zeros_like(actor), name="policy:training")
     schedule = PolicySchedule(policy, np.random.default_rng(list(rng_seed)), record=True)
-    ep = Episode(st.throw, CatchConfig(), suite_seed * 100003 + index, schedule)
+    ep = Episode(st.throw, CatchConfig(), episode_seed(suite_seed, index), schedule)
     ep.stop_at_reward = not full
     r = ep.run()
     log = [d for d in schedule.log if decided_before_reward(ep, d[0])]

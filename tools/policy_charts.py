@@ -31,7 +31,7 @@ from sim_core.episode import Episode, simulate  # noqa: E402
 from sim_core.planner import FixedSchedule, plan  # noqa: E402
 from sim_core.policy import policy_schedule  # noqa: E402
 from sim_core.skills import load_gains  # noqa: E402
-from sim_core.throws import TIERS, suite_throw  # noqa: E402
+from sim_core.throws import TIERS, episode_seed, suite_throw  # noqa: E402
 from sim_core.train import run_episode  # noqa: E402
 
 PHASE_KEYS = ["ready", "reaching", "adapting", "catching"]
@@ -52,7 +52,7 @@ def fixed_rewards(log: dict, n: int) -> list[float]:
     out = []
     for e in log["history"][:n]:
         st = suite_throw(seed, e["index"], tiers)
-        ep = Episode(st.throw, CatchConfig(), seed * 100003 + e["index"], FixedSchedule(**load_gains()["schedule"]))
+        ep = Episode(st.throw, CatchConfig(), episode_seed(seed, e["index"]), FixedSchedule(**load_gains()["schedule"]))
         ep.stop_at_reward = True
         ep.run()
         out.append(ep.reward())
@@ -76,7 +76,7 @@ def trials(policy: str, seed: int, n: int) -> list[tuple[dict, str, str]]:
     while len(out) < n:
         st = suite_throw(seed, i, TIERS)
         if not plan(st.throw, CatchConfig()).declined:
-            r = simulate(st.throw, CatchConfig(), seed=seed * 100003 + i, schedule=policy_schedule(policy))
+            r = simulate(st.throw, CatchConfig(), seed=episode_seed(seed, i), schedule=policy_schedule(policy))
             pt = Counter()
             for p in r.phases:
                 pt[p["phase"]] += p["end"] - p["start"]
