@@ -52,7 +52,8 @@ def fixed_rewards(log: dict, n: int) -> list[float]:
     out = []
     for e in log["history"][:n]:
         st = suite_throw(seed, e["index"], tiers)
-        ep = Episode(st.throw, CatchConfig(), episode_seed(seed, e["index"]), FixedSchedule(**load_gains()["schedule"]))
+        fixed = FixedSchedule(**load_gains()["schedule"])
+        ep = Episode(st.throw, CatchConfig(), episode_seed(seed, e["index"]), fixed)
         ep.stop_at_reward = True
         ep.run()
         out.append(ep.reward())
