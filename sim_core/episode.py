@@ -19,7 +19,7 @@ import numpy as np
 
 from . import __version__
 from .config import CatchConfig
-from .controllers import cross_rows
+from .controllers import cross3
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
 from .policy import policy_schedule
@@ -115,6 +115,8 @@ class Episode:
         self.falls_on[L.char_geoms] = True
         self.falls_on[[L.foot_geom["L"], L.foot_geom["R"]]] = False
         self.grip_force = GRIP_DECELERATION * throw.ball.mass
+        self.ticks = 0
+        self.inverse_limit = 1.0 / self.model.actuator_forcerange[:, 1]      # actuators are the hinges
         self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
 
     # ---- the loop ---------------------------------------------------------------------------------
@@ -126,11 +128,13 @@ class Episode:
         m, d, cfg = self.model, self.data, self.config
         wall = time.perf_counter()
         frame_step = lambda f: int(round(f / cfg.fps / m.opt.timestep))   # noqa: E731
-        next_frame, step = 0, 0
+        next_frame, step, close = 0, 0, False
+        next_record = frame_step(0)
         while True:
-            if step == frame_step(next_frame):
+            if step == next_record:
                 self.record()
                 next_frame += 1
+                next_record = frame_step(next_frame)
             if step % CONTROL_EVERY == 0:
                 if self.finished(d.time):
                     break
@@ -139,10 +143,9 @@ class Episode:
                 mujoco.mj_step2(m, d)
                 step += 1
                 self.after_step()
+                close = self.watching()        # once a tick: the ball moves a few cm in 8 ms
                 continue
-            chunk = min(CONTROL_EVERY - step % CONTROL_EVERY, frame_step(next_frame) - step)
-            if self.watching():
-                chunk = 1
+            chunk = 1 if close else min(CONTROL_EVERY - step % CONTROL_EVERY, next_record - step)
             mujoco.mj_step(m, d, chunk)
             step += chunk
             if chunk == 1:
@@ -201,7 +204,8 @@ class Episode:
                     command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
         self.body.step(d, command)
         self.measure()
-        if self.fell_at is None:
+        self.ticks += 1
+        if self.fell_at is None and self.ticks % 2 == 0:       # every 16 ms
             reason = self.fall_check()
             if reason:
                 self.fell_at, self.fall_reason = t, reason
@@ -210,9 +214,9 @@ class Episode:
         """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets
         (mean), ball to the interception point, COM to the interception COM (horizontal)."""
         d, L, p = self.data, self.layout, self.plan
-        d_hand = float(np.mean([np.linalg.norm(d.site_xpos[L.palm[s]] - p.hands[s]) for s in self.sides]))
-        d_ball = float(np.linalg.norm(d.qpos[L.ball_qpos:L.ball_qpos + 3] - p.interception_point))
-        d_com = float(np.linalg.norm((d.subtree_com[L.pelvis] - p.interception_com)[:2]))
+        d_hand = sum(_dist(d.site_xpos[L.palm[s]], p.hands[s]) for s in self.sides) / len(self.sides)
+        d_ball = _dist(d.qpos[L.ball_qpos:L.ball_qpos + 3], p.interception_point)
+        d_com = _dist(d.subtree_com[L.pelvis][:2], p.interception_com[:2])
         return d_hand, d_ball, d_com
 
     def reward(self) -> float | None:
@@ -310,7 +314,7 @@ class Episode:
         """World velocity (3,) m/s of ``point`` moving with ``body``."""
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_XBODY, body, vel, 0)
-        return vel[3:] + cross_rows(vel[None, :3], point - self.data.xpos[body])[0]
+        return vel[3:] + cross3(vel[:3], point - self.data.xpos[body])
 
     def fall_check(self) -> str:
         """Why the character has fallen ("" if it has not): pelvis too low or a non-foot body on the floor."""
@@ -330,9 +334,10 @@ class Episode:
     def measure(self) -> None:
         """Honesty bookkeeping: external forces on the character (must stay 0) and torque use."""
         d, L = self.data, self.layout
-        external = max(float(np.abs(d.xfrc_applied[L.bodies]).max()), float(np.abs(d.qfrc_applied).max()))
+        # the ball carries no applied force either, so the whole arrays can be checked
+        external = max(float(np.abs(d.xfrc_applied).max()), float(np.abs(d.qfrc_applied).max()))
         self.max_external = max(self.max_external, external)
-        fraction = float(np.max(np.abs(d.actuator_force[L.act]) / L.torque_limit))
+        fraction = float(np.max(np.abs(d.actuator_force) * self.inverse_limit))
         self.max_torque_fraction = max(self.max_torque_fraction, fraction)
 
     def record(self) -> None:
@@ -385,6 +390,12 @@ class Episode:
             interception_com=np.asarray(self.plan.interception_com, float), phases=phases,
             diagnostics=diagnostics, throw=self.throw.to_dict(), seed=self.seed,
             policy=self.schedule.name, version=__version__)
+
+
+def _dist(a: np.ndarray, b: np.ndarray) -> float:
+    """Euclidean distance of two small vectors (cheaper than np.linalg.norm in the per-tick path)."""
+    v = a - b
+    return math.sqrt(float(v @ v))
 
 
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,

@@ -97,9 +97,9 @@ class WholeBody:
         self.lunge_legs = None             # leg angles (12,) rad and COM height m held after that step
         self.lunge_height = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
-        self.foot_geoms = [layout.foot_geom[s] for s in SIDES]
+        self.foot_geoms = np.array([layout.foot_geom[s] for s in SIDES])
         signs = np.array([[sx, sy, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
-        self.sole_corners = [signs * model.geom_size[g] for g in self.foot_geoms]   # (4, 3) per foot, geom frame
+        self.sole_corners = signs[None] * model.geom_size[self.foot_geoms][:, None, :]   # (2, 4, 3) geom frames
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
             ("arm.R", layout.arm["R"]), ("waist", layout.waist),
@@ -187,9 +187,9 @@ class WholeBody:
 
     def inside_feet(self, data: mujoco.MjData, point: np.ndarray, margin: float) -> bool:
         """Whether ``point`` (2,) m lies within the box around both soles' corners grown by ``margin`` m."""
-        corners = [data.geom_xpos[g] + self.sole_corners[i] @ data.geom_xmat[g].reshape(3, 3).T
-                   for i, g in enumerate(self.foot_geoms)]
-        c = np.concatenate(corners)[:, :2]
+        rot = data.geom_xmat[self.foot_geoms].reshape(2, 3, 3)
+        c = (data.geom_xpos[self.foot_geoms][:, None, :2]
+             + (self.sole_corners @ rot.transpose(0, 2, 1))[..., :2]).reshape(-1, 2)
         return bool(np.all(point >= c.min(axis=0) - margin) and np.all(point <= c.max(axis=0) + margin))
 
     def foot_down(self, data: mujoco.MjData, side: str) -> bool:
@@ -223,8 +223,8 @@ class WholeBody:
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
         weight = L.mass * 9.81
         for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
-            lever = ctl.cross_rows(kin.axis, data.xpos[thigh] - kin.anchor)
-            tau -= lever[:, 2] * (share * weight) * self.mask[f"leg.{side}"]
+            r = data.xpos[thigh] - kin.anchor                    # w_j . ((p - a_j) x z) for a vertical force
+            tau -= (kin.axis[:, 0] * r[:, 1] - kin.axis[:, 1] * r[:, 0]) * (share * weight) * self.mask[f"leg.{side}"]
         t_pelvis = self.pelvis_torque(data, self.target_yaw if self.target_yaw is not None else 0.0,
                                       stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
@@ -285,7 +285,7 @@ class WholeBody:
         if axis @ normal < 0:
             axis = -axis
         reach = self.gains["reach"]
-        return reach["palm_kp"] * np.cross(axis, normal) - reach["palm_kd"] * data.cvel[body, :3]
+        return reach["palm_kp"] * ctl.cross3(axis, normal) - reach["palm_kd"] * data.cvel[body, :3]
 
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
