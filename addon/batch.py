@@ -40,7 +40,7 @@ import numpy as np
 
 from . import bake, render, scene_setup
 from ..sim_core.config import CatchConfig
-from ..sim_core.result import EpisodeResult
+from ..sim_core.result import EpisodeResult, jsonable
 from ..sim_core.throws import TIERS, ThrowSpec, episode_seed, suite_throw
 
 EXTENSION_ROOT = Path(__file__).resolve().parent.parent
@@ -409,16 +409,8 @@ def write_json(path: Path, data) -> None:
     """Write ``data`` as JSON to ``path`` atomically (a temporary file, then rename)."""
     path = Path(path)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1, default=_jsonable) + "\n")
+    tmp.write_text(json.dumps(data, indent=1, default=jsonable) + "\n")
     os.replace(tmp, path)
-
-
-def _jsonable(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")
 
 
 def settings_of(job: TakeJob, opts: BatchOptions) -> dict:

@@ -641,7 +641,7 @@ def main(argv=None) -> int:
         _EMITTED.append({"error": msg})
         code = 1
     if _EMITTED:
-        print(json.dumps(_EMITTED[-1], default=batch._jsonable), flush=True)
+        print(json.dumps(_EMITTED[-1], default=batch.jsonable), flush=True)
     return code
 
 

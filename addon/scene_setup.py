@@ -24,7 +24,7 @@ from mathutils import Matrix, Quaternion, Vector
 
 from ..sim_core.config import CatchConfig
 from ..sim_core.model import BODY_NAMES, BallSpec, load_model, rest_frames, skeleton
-from ..sim_core.throws import ThrowError, ThrowSpec
+from ..sim_core.throws import ThrowSpec
 
 THROWER_NAME = "Catch Thrower"
 TARGET_NAME = "Catch Target"

@@ -19,6 +19,7 @@ from .config import CatchConfig
 from .episode import Episode, simulate, standing_state
 from .evaluate import evaluate, print_progress
 from .model import BallSpec
+from .result import jsonable
 from .policy import load_policy
 from .throws import TIERS, ThrowError, ThrowSpec, suite_throw
 from .walking import evaluate_walks, push_survey, walk_to
@@ -247,16 +248,8 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         print(json.dumps({"error": str(e)}))
         return 2
-    print(json.dumps(out, default=_jsonable))
+    print(json.dumps(out, default=jsonable))
     return code
-
-
-def _jsonable(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")
 
 
 if __name__ == "__main__":

@@ -178,7 +178,7 @@ class Episode:
 
     def control(self, t: float) -> None:
         """One controller tick: phase decisions, then the skills' torques."""
-        L, d = self.layout, self.data
+        d = self.data
         command = Command()
         if self.plan.step is not None and t >= self.reaction:
             command.step_to = self.plan.step
@@ -333,7 +333,7 @@ class Episode:
 
     def measure(self) -> None:
         """Honesty bookkeeping: external forces on the character (must stay 0) and torque use."""
-        d, L = self.data, self.layout
+        d = self.data
         # the ball carries no applied force either, so the whole arrays can be checked
         external = max(float(np.abs(d.xfrc_applied).max()), float(np.abs(d.qfrc_applied).max()))
         self.max_external = max(self.max_external, external)

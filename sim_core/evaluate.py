@@ -87,11 +87,15 @@ def summarise(episodes: list[dict]) -> dict:
     return out
 
 
-def print_progress(i: int, n: int, episode: dict) -> None:
-    """A one-line progress bar on stderr."""
-    width = 30
+def progress_bar(i: int, n: int, text: str, width: int = 30) -> None:
+    """Draw step ``i`` of ``n`` as a one-line progress bar on stderr, followed by ``text``."""
     done = int(width * i / n)
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {episode['outcome']:<8}")
+    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} {text}")
     if i == n:
         sys.stderr.write("\n")
     sys.stderr.flush()
+
+
+def print_progress(i: int, n: int, episode: dict) -> None:
+    """Progress of an evaluation: the bar and the last episode's outcome."""
+    progress_bar(i, n, f"{episode['outcome']:<8}")

@@ -115,6 +115,15 @@ class EpisodeResult:
         return cls(**meta, **arrays)
 
 
+def jsonable(o):
+    """``json.dumps(default=...)`` for numpy scalars and arrays."""
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
 def _list(a) -> list | None:
     a = np.asarray(a, dtype=float)
     return None if not np.all(np.isfinite(a)) else [round(float(v), 4) for v in a]

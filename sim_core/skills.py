@@ -294,7 +294,7 @@ class WholeBody:
         over the legs, hips and arms (tests check this), batched into a few matrix products.
         """
         kin = self.kin.update(data)
-        L, stand = self.layout, self.gains["stand"]
+        L = self.layout
         tau = ctl.anti_gravity(kin)
 
         q_des = self.q_stand.copy()

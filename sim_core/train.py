@@ -25,7 +25,6 @@ same whether they run in 1 or 2 worker processes, so the same seed gives the sam
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -36,6 +35,7 @@ import numpy as np
 from . import __version__
 from .config import CatchConfig
 from .episode import Episode
+from .evaluate import progress_bar
 from .planner import plan
 from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
 from .throws import TIERS, episode_seed, suite_throw
@@ -301,9 +301,4 @@ def print_progress(i: int, n: int, entry: dict, _recent: list = []) -> None:   #
         _recent.clear()
     _recent.append(entry["reward"])
     del _recent[:-20]
-    width = 30
-    done = int(width * i / n)
-    sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {i}/{n} reward(last 20) {np.mean(_recent):9.1f}")
-    if i == n:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
+    progress_bar(i, n, f"reward(last 20) {np.mean(_recent):9.1f}")

@@ -15,7 +15,7 @@ import pytest
 from sim_core import controllers as ctl
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
-from sim_core.episode import Episode, simulate
+from sim_core.episode import simulate
 from sim_core.evaluate import evaluate
 from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
 from sim_core.planner import choose_strategy, plan

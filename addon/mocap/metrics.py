@@ -25,13 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-BODY_NAMES = (
-    "pelvis", "torso", "head",
-    "upper_arm.L", "forearm.L", "hand.L",
-    "upper_arm.R", "forearm.R", "hand.R",
-    "thigh.L", "shin.L", "foot.L",
-    "thigh.R", "shin.R", "foot.R",
-)
+from ...sim_core.model import BODY_NAMES
+
 J = {n: i for i, n in enumerate(BODY_NAMES)}
 HANDS = (J["hand.L"], J["hand.R"])
 
