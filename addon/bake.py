@@ -37,6 +37,7 @@ from mathutils import Matrix
 
 from ..sim_core.model import BODY_NAMES
 from ..sim_core.result import PHASES
+from ..sim_core.rotations import quat_to_matrix
 
 ROOT_BONE = BODY_NAMES[0]          # "pelvis": the bone with location keys
 TAKE_PREFIX = "Catch"
@@ -69,17 +70,6 @@ class Take:
 
 
 # ---- quaternion and matrix helpers (numpy, wxyz) --------------------------------------------------
-
-def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """(..., 4) unit quaternions wxyz -> (..., 3, 3) rotation matrices."""
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
 
 def matrix_to_quat(m: np.ndarray) -> np.ndarray:
     """(F, 3, 3) rotation matrices -> (F, 4) unit quaternions wxyz (through mathutils)."""

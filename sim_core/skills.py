@@ -55,8 +55,8 @@ class HandTarget:
 class Command:
     """What the skills should achieve this tick.
 
-    com: (3,) m target COM (None: over the middle of the feet at standing height). com_kp, com_kd:
-    None for the standing gains. hands: side -> HandTarget for the hands that reach; others rest.
+    com: (3,) m target COM (None: over the middle of the feet at standing height). hands: side ->
+    HandTarget for the hands that reach; others rest.
     walk_to: (2,) m where the COM should end up (None: stay); the character steps there and stands.
     heading: rad, the facing to end with (0 faces -Y; None keeps the present one).
     step_to: (side, (2,) m): one step of that foot to that point, then stand (a lunge to reach farther);
@@ -64,8 +64,6 @@ class Command:
     """
 
     com: np.ndarray | None = None
-    com_kp: float | None = None
-    com_kd: float | None = None
     hands: dict = field(default_factory=dict)
     walk_to: np.ndarray | None = None
     heading: float | None = None
@@ -217,8 +215,7 @@ class WholeBody:
             if not self.inside_feet(data, target[:2], margin=-0.04):
                 mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
                 target[:2] = mid[:2]          # a COM target outside the feet would topple the catcher
-        kp = stand["com_kp"] if command.com_kp is None else command.com_kp
-        kd = stand["com_kd"] if command.com_kd is None else command.com_kd
+        kp, kd = stand["com_kp"], stand["com_kd"]
         force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
         weight = L.mass * 9.81

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...sim_core.model import BODY_NAMES, PARENT
+from ...sim_core.rotations import quat_to_matrix
 
 INDEX = {name: i for i, name in enumerate(BODY_NAMES)}
 CHILD = {"pelvis": "torso", "torso": "head", "upper_arm.L": "forearm.L", "forearm.L": "hand.L",
@@ -109,18 +110,6 @@ class Retargeted:
 
 
 # ---- small vector helpers ---------------------------------------------------------------------------
-
-def quat_to_matrix(q) -> np.ndarray:
-    """(..., 4) quaternions wxyz -> (..., 3, 3) rotation matrices."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
 
 def _unit(v, eps: float = 1e-12) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), eps)
