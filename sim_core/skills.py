@@ -199,10 +199,11 @@ class WholeBody:
         g, f = L.foot_geom[side], L.floor_geom
         return bool(np.any(((pairs[:, 0] == g) & (pairs[:, 1] == f)) | ((pairs[:, 1] == g) & (pairs[:, 0] == f))))
 
-    def double_stance(self, data: mujoco.MjData, command: Command, walking) -> np.ndarray:
+    def double_stance(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Leg torques (29,) of standing (thesis Fig. 3.6): a COM force through both legs, half each, with
         the foot as the base of each chain; each leg carries its share of the weight straight up at its
-        hip; the pelvis kept upright by a virtual torque the hips share (torque distribution, Eq. 3.8)."""
+        hip; the pelvis kept upright by a virtual torque the hips share (torque distribution, Eq. 3.8).
+        The horizontal COM force is capped so the feet do not slide on the floor."""
         kin, L, stand = self.kin, self.layout, self.gains["stand"]
         if command.com is None:
             mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
@@ -215,15 +216,20 @@ class WholeBody:
             if not self.inside_feet(data, target[:2], margin=-0.04):
                 mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
                 target[:2] = mid[:2]          # a COM target outside the feet would topple the catcher
+        yaw = self.target_yaw if self.target_yaw is not None else 0.0
         kp, kd = stand["com_kp"], stand["com_kd"]
-        force = 0.5 * (kp * (target - kin.com) - kd * kin.com_vel)
+        force = kp * (target - kin.com) - kd * kin.com_vel
+        limit = stand["max_shift_force"] * L.mass * 9.81        # feet that would slide cannot move the COM
+        horizontal = math.hypot(force[0], force[1])
+        if horizontal > limit:
+            force[:2] *= limit / horizontal
+        force *= 0.5
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
         weight = L.mass * 9.81
         for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
             r = data.xpos[thigh] - kin.anchor                    # w_j . ((p - a_j) x z) for a vertical force
             tau -= (kin.axis[:, 0] * r[:, 1] - kin.axis[:, 1] * r[:, 0]) * (share * weight) * self.mask[f"leg.{side}"]
-        t_pelvis = self.pelvis_torque(data, self.target_yaw if self.target_yaw is not None else 0.0,
-                                      stand["pelvis_kp"], stand["pelvis_kd"])
+        t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
         return tau
 
@@ -297,7 +303,7 @@ class WholeBody:
         q_des = self.q_stand.copy()
         walking = self.walk_state(data, command)
         if self.stepper.state == "double":
-            tau += self.double_stance(data, command, walking)
+            tau += self.double_stance(data, command)
             if self.lunge_legs is not None:
                 q_des[self.mask["legs"] > 0] = self.lunge_legs
         else:
