@@ -175,8 +175,11 @@ def cmd_bench(a) -> tuple[dict, int]:
     t0 = time.perf_counter()
     simulate(throw)
     whole = time.perf_counter() - t0
+    walks = [walk_to((1.0, -1.0)).diagnostics for _ in range(a.repeat)]      # a 1.4 m walk, then standing
+    walking = float(np.median([w["wall_seconds"] / (w["sim_seconds"] / model.opt.timestep) for w in walks]))
     return {"bare_step_us": round(bare * 1e6, 2), "controlled_step_us": round(controlled * 1e6, 2),
-            "step_ratio": round(controlled / bare, 3), "realtime_factor": round(sim / wall, 1),
+            "step_ratio": round(controlled / bare, 3), "walking_step_us": round(walking * 1e6, 2),
+            "walking_step_ratio": round(walking / bare, 3), "realtime_factor": round(sim / wall, 1),
             "catch_seconds_simulated": sim, "catch_wall_seconds": round(whole, 4),
             "generate_seconds": None, "outcome": r.outcome}, 0
 
