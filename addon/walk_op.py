@@ -3,7 +3,10 @@ take ("Walk.NNN"), so the gait can be seen and judged by eye."""
 
 from __future__ import annotations
 
+import math
+
 import bpy
+from mathutils import Vector
 
 from . import bake, scene_setup
 from .scene_setup import describe_error
@@ -15,6 +18,14 @@ def walk_target(armature, target) -> tuple[float, float]:
         raise scene_setup.CatchInputError("No target: set the Target object in the Catch panel")
     local = armature.matrix_world.inverted() @ target.matrix_world.translation
     return float(local.x), float(local.y)
+
+
+def target_heading(armature, target) -> float:
+    """The target object's facing in the catcher frame, degrees: the heading its -Y axis points to
+    (0 faces the catcher's -Y, positive turns toward +X), as ``sim_core.walking.walk_to`` takes it."""
+    rot = armature.matrix_world.to_3x3().normalized().inverted() @ target.matrix_world.to_3x3().normalized()
+    fwd = rot @ Vector((0.0, -1.0, 0.0))
+    return math.degrees(math.atan2(fwd.x, -fwd.y))
 
 
 def next_walk_name() -> str:
@@ -31,12 +42,19 @@ class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
     bl_label = "Walk to Target"
     bl_options = {'REGISTER', 'UNDO'}
 
+    face_target: bpy.props.BoolProperty(
+        name="Face Target's Direction",
+        description="End facing the way the target object's -Y axis points (rotate the target about Z)",
+        default=False)
+
     def execute(self, context):
         from ..sim_core.walking import walk_to
         try:
             armature = scene_setup.check_armature(context.view_layer.objects.active)
-            xy = walk_target(armature, context.scene.catch_motion.target)
-            result = walk_to(xy, fps=scene_setup.scene_fps(context.scene))
+            target = context.scene.catch_motion.target
+            xy = walk_target(armature, target)
+            heading = target_heading(armature, target) if self.face_target else None
+            result = walk_to(xy, heading, fps=scene_setup.scene_fps(context.scene))
             bake.check_result(result)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
@@ -48,7 +66,7 @@ class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
         d = result.diagnostics
         self.report({'INFO'} if result.outcome == "arrived" else {'WARNING'},
                     f"{name}: {result.outcome}, {d['position_error'] * 100:.0f} cm from the target after "
-                    f"{d['steps']} steps; stance foot slip {d['mean_stance_slip'] * 100:.1f} cm")
+                    f"{d['steps']} steps, heading off by {d['heading_error_deg']:.0f} deg; stance foot slip {d['mean_stance_slip'] * 100:.1f} cm")
         return {'FINISHED'}
 
 

@@ -37,7 +37,8 @@ class Gait:
     velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
     the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
-    balance_margin m (a step is taken when the capture point leaves the feet by more than this).
+    balance_margin m (a step is taken when the capture point leaves the feet by more than this),
+    turn_per_step rad (the most the heading target leads the pelvis while turning).
     """
 
     step_time: float = 0.4
@@ -57,6 +58,7 @@ class Gait:
     stop_radius: float = 0.15
     stop_speed: float = 0.3
     balance_margin: float = 0.06
+    turn_per_step: float = 0.5
 
 
 def heading_frame(yaw: float) -> np.ndarray:

@@ -156,7 +156,8 @@ class WholeBody:
         n = float(np.linalg.norm(v_des))
         if n > gait.speed:
             v_des *= gait.speed / n
-        walking = {"v": v_des, "yaw": self.yaw(data) + float(np.clip(yaw_err, -0.5, 0.5))}
+        turn = gait.turn_per_step
+        walking = {"v": v_des, "yaw": self.yaw(data) + float(np.clip(yaw_err, -turn, turn))}
         if st.state == "double":
             if command.step_to is not None and not self.stepped:
                 side, landing = command.step_to
@@ -244,7 +245,7 @@ class WholeBody:
         if st.fixed_landing is not None:
             st.planned = st.fixed_landing
         elif st.phi < FREEZE_LANDING or st.planned is None:  # late in the swing the landing point is kept,
-            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], walking["yaw"], swing)  # so the foot
+            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], self.yaw(data), swing)  # so the foot
         landing = st.planned                                                                    # sets down still
         ankle = st.swing_target(landing)
         R = data.xmat[L.pelvis].reshape(3, 3)

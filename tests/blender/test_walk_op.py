@@ -40,3 +40,18 @@ def test_walk_with_a_mesh_active_reports_and_bakes_nothing(bpy_session, context)
     else:
         assert result == {'CANCELLED'}
     assert set(bpy.data.actions.keys()) == actions
+
+
+def test_walk_can_end_facing_the_target_direction(bpy_session, context):
+    import math
+    bpy = bpy_session
+    arm = _catcher(bpy)
+    target = context.scene.catch_motion.target
+    target.location = (0.0, -0.08, 0.0)           # where it stands: a turn on the spot
+    target.rotation_euler = (0.0, 0.0, math.radians(45.0))
+    context.view_layer.update()
+    from bl_ext.dev.catch_motion.addon.walk_op import target_heading
+    assert abs(target_heading(arm, target) - 45.0) < 1e-3
+    assert bpy.ops.catch_motion.walk_to_target(face_target=True) == {'FINISHED'}
+    info = json.loads(arm.animation_data.action["catch_motion_result"])
+    assert abs(info["throw"]["heading_deg"] - 45.0) < 1e-3
