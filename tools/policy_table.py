@@ -1,0 +1,134 @@
+"""The results table of docs/policy.md: trained policy vs fixed schedule vs untrained policy on one suite seed.
+
+    python tools/policy_table.py --seed 31337 --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
+
+Trains nothing. Runs the same ``n`` throws of the standard suite (suite seed ``--seed``, the same reaction
+times) with each schedule, exactly as ``python -m sim_core eval --n N --seed S --schedule ...`` does, and
+prints the markdown table (stdout) and one JSON line with the figures (last line). The untrained policy is
+the starting point of training (``python -m sim_core train --episodes 0``: the actor bias of
+``TrainOptions.init_bias``, zero elsewhere), written to a temporary file. Re-run it after retraining the
+policy (for example when the simulation changed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from sim_core.config import CatchConfig  # noqa: E402
+from sim_core.evaluate import run_one, summarise  # noqa: E402
+from sim_core.policy import DEFAULT_POLICY, Policy, load_policy  # noqa: E402
+from sim_core.throws import TIERS  # noqa: E402
+from sim_core.train import TrainOptions  # noqa: E402
+
+FAILED = -20000.0
+
+
+def run(config: CatchConfig, seed: int, n: int, jobs: int) -> tuple[dict, list[dict]]:
+    """eval's summary and the per-episode dicts of ``n`` suite throws of ``seed`` under ``config``."""
+    args = [(seed, i, TIERS, config, None) for i in range(n)]
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            episodes = list(pool.map(run_one, args))
+    else:
+        episodes = [run_one(a) for a in args]
+    return summarise(episodes), episodes
+
+
+def column(summary: dict, episodes: list[dict]) -> dict:
+    """The table's figures of one schedule."""
+    def caught(es):
+        return sum(e["outcome"] == "caught" for e in es)
+    tiers = {t: [e for e in episodes if e["tier"] == t] for t in TIERS}
+    played = [e for e in episodes if e["reward"] is not None]
+    return {
+        "n": len(episodes), "caught": caught(episodes),
+        "caught_by_tier": {t: caught(es) for t, es in tiers.items()},
+        "declined_by_tier": {t: sum(e["outcome"] == "declined" for e in es) for t, es in tiers.items()},
+        "tier_n": {t: len(es) for t, es in tiers.items()},
+        "missed": sum(e["outcome"] == "missed" for e in episodes),
+        "fell": sum(e["outcome"] == "fell" for e in episodes),
+        "not_declined": len(played),
+        "arrived": sum(e["reward"] != FAILED for e in played),
+        "mean_reward": summary["mean_reward"],
+        "phase_distribution": summary["phase_distribution"],
+        "max_external_force": summary["max_external_force"],
+    }
+
+
+def table(cols: dict) -> str:
+    """Markdown table, one column per schedule (the best caught count and mean reward in bold)."""
+    names = list(cols)
+    best_caught = max(c["caught"] for c in cols.values())
+    best_reward = max(c["mean_reward"] for c in cols.values())
+
+    def bold(text, flag):
+        return f"**{text}**" if flag else text
+
+    def pct(a, b):
+        return f"{100.0 * a / b:.1f} %" if b else "-"
+
+    c0 = cols[names[0]]
+    rows = [["", *names]]
+    rows.append([f"caught (all {c0['n']})",
+                 *[bold(f"{c['caught']} ({pct(c['caught'], c['n'])})", c["caught"] == best_caught)
+                   for c in cols.values()]])
+    for t in TIERS:
+        k = c0["tier_n"][t]
+        if all(c["declined_by_tier"][t] == k for c in cols.values()):
+            rows.append([f"{t} tier ({k})", *["all declined"] * len(cols)])
+        else:
+            rows.append([f"caught, {t} tier ({k})", *[f"{c['caught_by_tier'][t]} ({pct(c['caught_by_tier'][t], k)})"
+                                                      for c in cols.values()]])
+    rows.append(["missed / fell", *[f"{c['missed']} / {c['fell']}" for c in cols.values()]])
+    rows.append([f"hands on time (arrival before the ball, of the {c0['not_declined']} not declined)",
+                 *[pct(c["arrived"], c["not_declined"]) for c in cols.values()]])
+    rows.append([f"mean terminal reward (thesis 5.3.3, the {c0['not_declined']} not declined)",
+                 *[bold(f"{c['mean_reward']:.0f}", c["mean_reward"] == best_reward) for c in cols.values()]])
+    rows.append(["time in ready / reaching / adapting / catching",
+                 *[" / ".join(f"{100 * c['phase_distribution'][p]:.0f}" for p in
+                              ("ready", "reaching", "adapting", "catching")) + " %" for c in cols.values()]])
+    rows.append(["largest external force on the character",
+                 *[f"{c['max_external_force']:g} N" for c in cols.values()]])
+    lines = ["| " + " | ".join(r) + " |" for r in rows]
+    lines.insert(1, "|" + "---|" * (len(names) + 1))
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seed", type=int, default=31337, help="suite seed of the throws (held out: 31337)")
+    p.add_argument("--n", type=int, default=150)
+    p.add_argument("--policy", default=str(DEFAULT_POLICY), help="the trained policy file")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes")
+    a = p.parse_args(argv)
+    load_policy(a.policy)                                     # a bad file fails here, naming it
+    with tempfile.TemporaryDirectory() as tmp:
+        untrained = Policy.untrained(TrainOptions().init_bias)
+        untrained.quantile = TrainOptions().quantile
+        path = untrained.save(os.path.join(tmp, "untrained.npz"))
+        configs = {"trained policy": CatchConfig(schedule="policy", policy=a.policy),
+                   "fixed schedule": CatchConfig(schedule="fixed"),
+                   "untrained policy": CatchConfig(schedule="policy", policy=str(path))}
+        cols = {}
+        for name, config in configs.items():
+            print(f"{name} ...", file=sys.stderr, flush=True)
+            cols[name] = column(*run(config, a.seed, a.n, a.jobs))
+    print(table(cols))
+    print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
+                      **{k.split()[0]: {"caught": c["caught"], "mean_reward": round(c["mean_reward"], 1),
+                                        "arrived": c["arrived"], "not_declined": c["not_declined"]}
+                         for k, c in cols.items()}}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
