@@ -38,6 +38,7 @@ from mathutils import Matrix
 from ..sim_core.model import BODY_NAMES
 from ..sim_core.result import PHASES
 from ..sim_core.rotations import quat_to_matrix
+from .scene_setup import fill_mesh, material
 
 ROOT_BONE = BODY_NAMES[0]          # "pelvis": the bone with location keys
 TAKE_PREFIX = "Catch"
@@ -216,13 +217,7 @@ def _ball_object(name: str, radius: float, armature) -> bpy.types.Object:
     mesh = bpy.data.meshes.new(name)
     bm = bmesh.new()
     bmesh.ops.create_uvsphere(bm, u_segments=16, v_segments=8, radius=radius)
-    bm.to_mesh(mesh)
-    bm.free()
-    for poly in mesh.polygons:
-        poly.use_smooth = True
-    mat = bpy.data.materials.get("Catch Ball") or bpy.data.materials.new("Catch Ball")
-    mat.diffuse_color = (0.85, 0.9, 0.2, 1.0)
-    mesh.materials.append(mat)
+    fill_mesh(mesh, bm, material("Catch Ball", (0.85, 0.9, 0.2, 1.0)), smooth=True)
     ball = bpy.data.objects.new(name, mesh)
     ball.parent = armature            # positions are in the catcher frame = armature space
     ball["catch_motion_take"] = name.removeprefix("Ball.")

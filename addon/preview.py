@@ -17,6 +17,8 @@ import bmesh
 import bpy
 import numpy as np
 
+from .scene_setup import material
+
 TAG = "catch_motion_preview"
 PATH_NAME = "Catch Preview Path"
 HAND_NAME = "Catch Preview Hand"
@@ -54,14 +56,8 @@ def remove_preview() -> int:
     return len(objs)
 
 
-def _material(name: str, color) -> bpy.types.Material:
-    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    mat.diffuse_color = color
-    return mat
-
-
 def _finish(obj, armature, color, mat_name: str) -> bpy.types.Object:
-    obj.data.materials.append(_material(mat_name, color))
+    obj.data.materials.append(material(mat_name, color))
     obj.color = color
     obj.parent = armature
     obj[TAG] = armature.name

@@ -21,6 +21,8 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
+from .scene_setup import fill_mesh, material
+
 ENGINES = {"WORKBENCH": "BLENDER_WORKBENCH", "EEVEE": None, "CYCLES": "CYCLES"}
 STAGE_TAG = "catch_motion_stage"
 CAMERA_NAME = "Catch Camera"
@@ -60,12 +62,6 @@ class Stage:
     camera: bpy.types.Object
     floor: bpy.types.Object
     caption: bpy.types.Object | None
-
-
-def _material(name: str, color) -> bpy.types.Material:
-    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    mat.diffuse_color = color
-    return mat
 
 
 def _tag(obj, scene) -> bpy.types.Object:
@@ -149,7 +145,7 @@ def ball_trail(scene, armature, result, *, end_frame: int | None = None) -> bpy.
     co = np.ones((len(pts), 4))
     co[:, :3] = pts
     spline.points.foreach_set("co", co.ravel())
-    curve.materials.append(_material("Catch Ball Trail", (1.0, 0.55, 0.1, 1.0)))
+    curve.materials.append(material("Catch Ball Trail", (1.0, 0.55, 0.1, 1.0)))
     obj = _tag(bpy.data.objects.new(TRAIL_NAME, curve), scene)
     obj.parent = armature
     return obj
@@ -208,9 +204,7 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     mesh = bpy.data.meshes.new(FLOOR_NAME)
     bm = bmesh.new()
     bmesh.ops.create_circle(bm, cap_ends=True, segments=64, radius=FLOOR_RADIUS)
-    bm.to_mesh(mesh)
-    bm.free()
-    mesh.materials.append(_material("Catch Floor", (0.8, 0.8, 0.78, 1.0)))
+    fill_mesh(mesh, bm, material("Catch Floor", (0.8, 0.8, 0.78, 1.0)))
     floor = _tag(bpy.data.objects.new(FLOOR_NAME, mesh), scene)
     floor.matrix_world = armature.matrix_world.copy()
     floor.location.z = armature.matrix_world.translation.z
@@ -228,7 +222,7 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     if caption:
         curve = bpy.data.curves.new(CAPTION_NAME, 'FONT')
         curve.body = ""
-        curve.materials.append(_material("Catch Caption", (0.05, 0.05, 0.08, 1.0)))
+        curve.materials.append(material("Catch Caption", (0.05, 0.05, 0.08, 1.0)))
         text = _tag(bpy.data.objects.new(CAPTION_NAME, curve), scene)
         scale = camera.data.ortho_scale
         view_h = scale * min(1.0, height / width)

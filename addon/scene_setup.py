@@ -174,6 +174,24 @@ def _add_geom(bm, deform, group: int, gtype: int, size, matrix: Matrix) -> None:
         v[deform][group] = 1.0
 
 
+def material(name: str, color) -> bpy.types.Material:
+    """The file's material ``name`` (made if missing) with viewport/Workbench colour ``color`` (RGBA, linear)."""
+    mat = bpy.data.materials.get(name) or bpy.data.materials.new(name)
+    mat.diffuse_color = color
+    return mat
+
+
+def fill_mesh(mesh: bpy.types.Mesh, bm, mat: bpy.types.Material, *, smooth: bool = False) -> bpy.types.Mesh:
+    """Write ``bm`` into ``mesh`` (and free it), shade it smooth if asked, and give it ``mat``."""
+    bm.to_mesh(mesh)
+    bm.free()
+    if smooth:
+        for poly in mesh.polygons:
+            poly.use_smooth = True
+    mesh.materials.append(mat)
+    return mesh
+
+
 def mannequin_object(model, name: str, armature) -> bpy.types.Object:
     """A mesh object of the character's geoms at rest, one vertex group per bone, deformed by ``armature``."""
     rest_pos, rest_quat = rest_frames(model)
@@ -190,13 +208,7 @@ def mannequin_object(model, name: str, armature) -> bpy.types.Object:
             continue
         matrix = _frame(rest_pos[i], rest_quat[i]) @ _frame(model.geom_pos[g], model.geom_quat[g])
         _add_geom(bm, deform, i, int(model.geom_type[g]), np.asarray(model.geom_size[g], dtype=float), matrix)
-    bm.to_mesh(mesh)
-    bm.free()
-    for poly in mesh.polygons:
-        poly.use_smooth = True
-    mat = bpy.data.materials.get("Catch Mannequin") or bpy.data.materials.new("Catch Mannequin")
-    mat.diffuse_color = (0.75, 0.72, 0.68, 1.0)
-    mesh.materials.append(mat)
+    fill_mesh(mesh, bm, material("Catch Mannequin", (0.75, 0.72, 0.68, 1.0)), smooth=True)
     obj.parent = armature
     mod = obj.modifiers.new("Armature", 'ARMATURE')
     mod.object = armature

@@ -16,6 +16,7 @@ import bpy
 import numpy as np
 
 from . import batch
+from .scene_setup import material
 from ..sim_core.model import load_model, skeleton
 from ..sim_core.throws import ThrowSpec
 
@@ -102,9 +103,8 @@ def _linear(c: float) -> float:
 
 
 def _mat(name, colour):
-    m = bpy.data.materials.get(name) or bpy.data.materials.new(name)
-    m.diffuse_color = (*(_linear(c) for c in colour), 1.0)
-    return m
+    """The material ``name`` with sRGB ``colour`` (3,)."""
+    return material(name, (*(_linear(c) for c in colour), 1.0))
 
 
 def _quad(scene, name, x0, z0, x1, z1, colour, y=0.0):

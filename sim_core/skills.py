@@ -136,11 +136,12 @@ class WholeBody:
         capture point leaves the feet (balance recovery), and end on landing once there is no need."""
         kin, st, gait = self.kin, self.stepper, self.gait
         t = data.time
+        yaw = self.yaw(data)
         if command.heading is not None:
             self.target_yaw = command.heading
         elif self.target_yaw is None:
-            self.target_yaw = self.yaw(data)
-        yaw_err = (self.target_yaw - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
+            self.target_yaw = yaw
+        yaw_err = (self.target_yaw - yaw + math.pi) % (2 * math.pi) - math.pi
         to_go = np.zeros(2) if command.walk_to is None else np.asarray(command.walk_to, float) - kin.com[:2]
         speed = float(np.linalg.norm(kin.com_vel[:2]))
         asked = command.walk_to is not None or command.heading is not None
@@ -156,8 +157,8 @@ class WholeBody:
         n = float(np.linalg.norm(v_des))
         if n > gait.speed:
             v_des *= gait.speed / n
-        turn = gait.turn_per_step
-        walking = {"v": v_des, "yaw": self.yaw(data) + float(np.clip(yaw_err, -turn, turn))}
+        lead = gait.turn_per_step
+        walking = {"v": v_des, "yaw": yaw + float(np.clip(yaw_err, -lead, lead))}
         if st.state == "double":
             if command.step_to is not None and not self.stepped:
                 side, landing = command.step_to
@@ -167,7 +168,7 @@ class WholeBody:
                 return walking
             if not (need_walk or need_balance):
                 return None
-            left = heading_frame(self.yaw(data)).T @ (v_des if need_walk else kin.com_vel[:2])
+            left = heading_frame(yaw).T @ (v_des if need_walk else kin.com_vel[:2])
             stance = "R" if left[1] > 0.05 else "L"          # step first with the leg on the side to go
             st.start(t, stance, data.xpos[self.layout.foot[{"L": "R", "R": "L"}[stance]]])
             return walking
@@ -241,18 +242,19 @@ class WholeBody:
         kin, L, st, gait = self.kin, self.layout, self.stepper, self.gait
         stance, swing = st.state, st.swing
         h_st, h_sw = st.hinge[stance], st.hinge[swing]
+        yaw = self.yaw(data)
         # swing leg: where to land, where the ankle is on its path, angles by IK
         if st.fixed_landing is not None:
             st.planned = st.fixed_landing
         elif st.phi < FREEZE_LANDING or st.planned is None:  # late in the swing the landing point is kept,
-            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], self.yaw(data), swing)  # so the foot
+            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], yaw, swing)  # so the foot
         landing = st.planned                                                                    # sets down still
         ankle = st.swing_target(landing)
         R = data.xmat[L.pelvis].reshape(3, 3)
         hip = data.xpos[self.thighs[SIDES.index(swing)]]
         hx, hy, knee = leg_ik(R.T @ (ankle - hip))
         q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
-        turn = (walking["yaw"] - self.yaw(data) + math.pi) % (2 * math.pi) - math.pi
+        turn = (walking["yaw"] - yaw + math.pi) % (2 * math.pi) - math.pi
         q_des[h_sw["hip_z"]] = float(np.clip(turn, -0.6, 0.6))       # the swing foot lands facing the heading
         q_des[h_sw["ankle_x"]] = -(hx + knee)
         q_des[h_sw["ankle_y"]] = -hy

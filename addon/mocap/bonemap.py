@@ -45,16 +45,20 @@ def check_map(data, where: str = "bone map") -> BoneMap:
     return BoneMap(str(data.get("name") or Path(where).stem), {b: bones[b].strip() for b in BODY_NAMES}, where)
 
 
+def read_json(path: Path, what: str):
+    """The JSON content of ``path``; ValueError says which ``what`` (e.g. "bone map") could not be read."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ValueError(f"cannot read {what} {path}: {e.strerror or e}") from e
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{what} {path} is not valid JSON: {e}") from e
+
+
 def load_map(path) -> BoneMap:
     """Read one map file; ValueError names the file and the problem."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ValueError(f"cannot read bone map {path}: {e.strerror or e}") from e
-    except json.JSONDecodeError as e:
-        raise ValueError(f"bone map {path} is not valid JSON: {e}") from e
-    return check_map(data, str(path))
+    return check_map(read_json(path, "bone map"), str(path))
 
 
 def available_maps(user_dir=None) -> dict:

@@ -16,6 +16,7 @@ import numpy as np
 from mathutils import Matrix
 
 from ...sim_core import mocap_fit
+from ..scene_setup import fill_mesh, material
 from . import bonemap, bvh, metrics
 
 MOCAP_PROPERTY = "catch_motion_mocap"        # JSON on the imported armature: source, map, scale, catch
@@ -223,11 +224,7 @@ def add_stick_figure(arm, *, bones=None, radius: float = 0.025, color=(0.35, 0.5
                                            matrix=Matrix.Translation(head))["verts"]
         for v in verts:
             v[deform][i] = 1.0
-    bm.to_mesh(mesh)
-    bm.free()
-    mat = bpy.data.materials.get("Catch Mocap") or bpy.data.materials.new("Catch Mocap")
-    mat.diffuse_color = color
-    mesh.materials.append(mat)
+    fill_mesh(mesh, bm, material("Catch Mocap", color))
     obj.parent = arm
     mod = obj.modifiers.new("Armature", 'ARMATURE')
     mod.object = arm
@@ -246,11 +243,7 @@ def add_ball_track(context, arm, ball_csv, *, radius: float = 0.12) -> bpy.types
     mesh = bpy.data.meshes.new(name)
     bm = bmesh.new()
     bmesh.ops.create_uvsphere(bm, u_segments=16, v_segments=8, radius=radius)
-    bm.to_mesh(mesh)
-    bm.free()
-    mat = bpy.data.materials.get("Catch Mocap Ball") or bpy.data.materials.new("Catch Mocap Ball")
-    mat.diffuse_color = (0.9, 0.45, 0.1, 1.0)
-    mesh.materials.append(mat)
+    fill_mesh(mesh, bm, material("Catch Mocap Ball", (0.9, 0.45, 0.1, 1.0)))
     ball = bpy.data.objects.new(name, mesh)
     ball.parent = arm
     ball["catch_motion_take"] = arm.name

@@ -82,13 +82,7 @@ def preset_from_data(data, *, key: str, where: str) -> Preset:
 
 def load_preset(path, key: str | None = None) -> Preset:
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ValueError(f"cannot read preset {path}: {e.strerror or e}") from e
-    except json.JSONDecodeError as e:
-        raise ValueError(f"preset {path} is not valid JSON: {e}") from e
-    return preset_from_data(data, key=key or path.stem, where=str(path))
+    return preset_from_data(bonemap.read_json(path, "preset"), key=key or path.stem, where=str(path))
 
 
 def available_presets(user_dir=None) -> dict:

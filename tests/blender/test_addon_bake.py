@@ -14,6 +14,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from channels import action_keys, fcurves_of
+
 
 def _qmul(a, b):
     w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
@@ -65,29 +67,6 @@ def synthetic_result(core, *, n_frames: int = 15, fps: float = 30.0, seed: int =
         phases=[], throw={"release": [0, -5, 1.5], "velocity": [0, 5, 0], "ball": {"mass": 0.057, "radius": 0.04}},
         seed=7, policy="fixed", version="test",
     )
-
-
-def fcurves_of(obj):
-    """The F-curves animating ``obj`` (through its slot's channelbag on Blender 4.4+)."""
-    import bpy
-
-    ad = obj.animation_data
-    if bpy.app.version >= (4, 4, 0):
-        from bpy_extras.anim_utils import animdata_get_channelbag_for_assigned_slot
-        return animdata_get_channelbag_for_assigned_slot(ad).fcurves
-    return ad.action.fcurves
-
-
-def action_keys(action) -> np.ndarray:
-    """All key coordinates of ``action`` (its first slot on Blender 4.4+), shape (n, 2)."""
-    import bpy
-
-    if bpy.app.version >= (4, 4, 0):
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-        fcurves = action_get_channelbag_for_slot(action, action.slots[0]).fcurves
-    else:
-        fcurves = action.fcurves
-    return np.array([tuple(kp.co) for fc in fcurves for kp in fc.keyframe_points])
 
 
 def quat_to_matrix(q):

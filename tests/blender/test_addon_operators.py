@@ -13,32 +13,11 @@ import numpy as np
 import pytest
 
 from conftest import ADDON_MODULE, disable_addon, enable_addon
+from channels import action_keys, fcurves_of
 
 BONES = ("pelvis", "torso", "head", "upper_arm.L", "forearm.L", "hand.L", "upper_arm.R", "forearm.R",
          "hand.R", "thigh.L", "shin.L", "foot.L", "thigh.R", "shin.R", "foot.R")
 OPERATORS = ["add_catcher", "generate", "preview_throw"]
-
-
-def fcurves_of(obj):
-    """The F-curves animating ``obj`` (through its slot's channelbag on Blender 4.4+)."""
-    import bpy
-
-    if bpy.app.version >= (4, 4, 0):
-        from bpy_extras.anim_utils import animdata_get_channelbag_for_assigned_slot
-        return animdata_get_channelbag_for_assigned_slot(obj.animation_data).fcurves
-    return obj.animation_data.action.fcurves
-
-
-def action_keys(action) -> np.ndarray:
-    """All key coordinates of ``action`` (its first slot on Blender 4.4+), shape (n, 2)."""
-    import bpy
-
-    if bpy.app.version >= (4, 4, 0):
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-        fcurves = action_get_channelbag_for_slot(action, action.slots[0]).fcurves
-    else:
-        fcurves = action.fcurves
-    return np.array([tuple(kp.co) for fc in fcurves for kp in fc.keyframe_points])
 
 
 def snapshot(bpy):

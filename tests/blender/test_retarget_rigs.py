@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from conftest import ADDON_MODULE
+from channels import action_fcurves
 
 HAND_TOLERANCE = 0.05   # m, ball centre to the hand bone
 FOOT_SLIDE = 0.02       # m, horizontal travel of a planted ankle
@@ -25,17 +26,8 @@ FOOT_SLIDE = 0.02       # m, horizontal travel of a planted ankle
 
 # ---- helpers -----------------------------------------------------------------------------------------
 
-def fcurves_of_action(action):
-    import bpy
-
-    if bpy.app.version >= (4, 4, 0):
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-        return list(action_get_channelbag_for_slot(action, action.slots[0]).fcurves)
-    return list(action.fcurves)
-
-
 def keyed_paths(action) -> dict:
-    return {(fc.data_path, fc.array_index): len(fc.keyframe_points) for fc in fcurves_of_action(action)}
+    return {(fc.data_path, fc.array_index): len(fc.keyframe_points) for fc in action_fcurves(action)}
 
 
 def world_head_tail(obj, bone):
