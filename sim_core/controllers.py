@@ -55,19 +55,37 @@ class Kinematics:
         self.model, self.layout = model, layout
         self.sub_mass = model.body_subtreemass[layout.jnt_body].copy()
         self.sub_share = self.sub_mass / layout.mass
+        n = len(layout.hinges)
+        # flat indices into subtree_com (nbody, 3) of each hinge's subtree COM: one take() per tick
+        self._sub_com_flat = (layout.jnt_body[:, None] * 3 + np.arange(3)).ravel()
+        # Column-major work arrays (6, 29): rows [x y z x y z] of the axes w_j and of p - a_j, so that
+        # the row windows 1:4 and 2:5 are the components rotated by one and by two (a cross product).
+        self._axis6 = np.empty((6, n))
+        self._rel6 = np.empty((6, n))
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
         L = self.layout
-        self.axis = data.xaxis[L.jnt]
-        self.anchor = data.xanchor[L.jnt]
+        self.axis = data.xaxis[L.jnt_rows].copy()
+        self.anchor = data.xanchor[L.jnt_rows].copy()
+        self._axis6[:3] = self.axis.T
+        self._axis6[3:] = self._axis6[:3]
         mujoco.mj_subtreeVel(self.model, data)
         self.com = data.subtree_com[L.pelvis].copy()
         self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        self.lever_com = cross_rows(self.axis, self.com - self.anchor)
-        self.lever_sub = cross_rows(self.axis, data.subtree_com[L.jnt_body] - self.anchor)
-        self.q = data.qpos[L.qpos]
-        self.qd = data.qvel[L.dof]
+        self.lever_com = self.levers(self.com)
+        self.lever_sub = self.levers(data.subtree_com.ravel().take(self._sub_com_flat).reshape(-1, 3))
+        self.q = data.qpos[L.qpos_rows].copy()
+        self.qd = data.qvel[L.dof_rows].copy()
         return self
+
+    def levers(self, point: np.ndarray) -> np.ndarray:
+        """Lever rows (29, 3) w_j x (p - a_j) for one point ``point`` (3,) m or one per hinge (29, 3), so
+        that w_j . ((p - a_j) x F) = levers[j] . F. The same numbers, and the same (column-major) memory
+        layout, as ``cross_rows`` gives: matrix products with it round exactly as before."""
+        rel, axis = self._rel6, self._axis6
+        np.subtract(point, self.anchor, out=rel[:3].T)
+        rel[3:] = rel[:3]
+        return (axis[1:4] * rel[2:5] - axis[2:5] * rel[1:4]).T
 
 
 def anti_gravity(kin: Kinematics) -> np.ndarray:

@@ -105,6 +105,8 @@ class Layout:
     BODY_NAMES (15,); ``torque_limit`` N m (29,); ``mass`` kg of the whole character.
     Groups map a name to positions in the 29-hinge order: ``leg[side]``, ``arm[side]``, ``hip[side]``,
     ``knee[side]``, ``ankle[side]``, ``waist``, ``neck``.
+    ``jnt_rows``, ``qpos_rows``, ``dof_rows``, ``act_rows``: the same index sets as slices when they are
+    contiguous (they are in the bundled model), so that the per-tick reads are views, not gathers.
     """
 
     def __init__(self, model: mujoco.MjModel):
@@ -118,6 +120,8 @@ class Layout:
         self.jnt_body = model.jnt_bodyid[self.jnt].copy()
         self.bodies = np.array([model.body(n).id for n in BODY_NAMES])
         self.torque_limit = model.actuator_forcerange[self.act, 1].copy()
+        self.jnt_rows, self.qpos_rows = as_rows(self.jnt), as_rows(self.qpos)
+        self.dof_rows, self.act_rows = as_rows(self.dof), as_rows(self.act)
         self._body_ids = {model.body(i).name: i for i in range(model.nbody)}
         self.pelvis = model.body("pelvis").id
         self.ball = model.body("ball").id
@@ -154,6 +158,14 @@ class Layout:
     def index(self, hinge: str) -> int:
         """Position of a hinge name in the 29-hinge order."""
         return self.hinges.index(hinge)
+
+
+def as_rows(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` (n,) as a slice if they are consecutive (indexing with it is a cheap view), else unchanged."""
+    ids = np.asarray(ids)
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids
 
 
 PARENT = {

@@ -96,8 +96,7 @@ class WholeBody:
         self.lunge_height = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
         self.foot_geoms = np.array([layout.foot_geom[s] for s in SIDES])
-        signs = np.array([[sx, sy, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
-        self.sole_corners = signs[None] * model.geom_size[self.foot_geoms][:, None, :]   # (2, 4, 3) geom frames
+        self.sole_half = [tuple(float(v) for v in model.geom_size[g, :2]) for g in self.foot_geoms]  # m
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
             ("arm.R", layout.arm["R"]), ("waist", layout.waist),
@@ -105,20 +104,35 @@ class WholeBody:
             ("legs", np.concatenate([layout.leg["L"], layout.leg["R"]])),
             ("twist.L", np.setdiff1d(layout.arm["L"], self.arm_free["L"])),
             ("twist.R", np.setdiff1d(layout.arm["R"], self.arm_free["R"])))}
+        reach = self.gains["reach"]
+        self.hand_mask = {s: self.mask[f"arm.{s}"] + reach["waist_share"] * self.mask["waist"] for s in SIDES}
+        # per hinge: which leg it belongs to (0 left, 1 right, 2 neither) and that leg's hip (thigh body)
+        self.leg_of = np.full(len(layout.hinges), 2)
+        for i, side in enumerate(SIDES):
+            self.leg_of[layout.leg[side]] = i
+        self.hip_of = self.thighs[np.minimum(self.leg_of, 1)]
+        self.legs = np.flatnonzero(self.mask["legs"])
+        st = self.stepper.hinge
+        self.stance_free = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y")])
+                            for s in SIDES}
+        self.hip3 = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z")]) for s in SIDES}
+        self._box = None                   # the feet's box of this tick (feet_box)
+        self._yaw = None                   # the pelvis heading of this tick (rad)
 
     def weight_shares(self, data: mujoco.MjData) -> tuple[float, float]:
         """How the body's weight is shared between the legs (left, right), from where the COM lies
         between the two hips (each leg carries its share straight up at its hip)."""
-        x = data.xpos[self.thighs, 0]
-        span = x[0] - x[1]
-        left = (self.kin.com[0] - x[1]) / span if abs(span) > 1e-6 else 0.5
+        x_left, x_right = float(data.xpos[self.thighs[0], 0]), float(data.xpos[self.thighs[1], 0])
+        span = x_left - x_right
+        left = (float(self.kin.com[0]) - x_right) / span if abs(span) > 1e-6 else 0.5
         left = min(max(left, 0.0), 1.0)
         return left, 1.0 - left
 
     def yaw(self, data: mujoco.MjData) -> float:
-        """Heading rad of the pelvis about +Z (0 faces -Y; positive turns the face toward +X)."""
-        fwd = data.xmat[self.layout.pelvis].reshape(3, 3) @ np.array([0.0, -1.0, 0.0])
-        return math.atan2(fwd[0], -fwd[1])
+        """Heading rad of the pelvis about +Z (0 faces -Y; positive turns the face toward +X): the pelvis's
+        forward axis R (0, -1, 0) is (-R01, -R11, -R21)."""
+        r = data.xmat[self.layout.pelvis]
+        return math.atan2(-float(r[1]), float(r[4]))
 
     def pelvis_torque(self, data: mujoco.MjData, yaw: float, kp: float, kd: float,
                       yaw_scale: float = 1.0) -> np.ndarray:
@@ -126,9 +140,9 @@ class WholeBody:
         its vertical (turning) part is scaled by ``yaw_scale`` so a stance foot is not spun on the floor."""
         half = 0.5 * yaw
         target = np.array([math.cos(half), 0.0, 0.0, math.sin(half)])
-        torque = kp * ctl.orientation_error(target, data.xquat[self.layout.pelvis]) - kd * data.cvel[self.layout.pelvis, :3]
-        torque[2] *= yaw_scale
-        return torque
+        ex, ey, ez = ctl.orientation_error(target, data.xquat[self.layout.pelvis]).tolist()
+        wx, wy, wz = data.cvel[self.layout.pelvis, :3].tolist()
+        return np.array([kp * ex - kd * wx, kp * ey - kd * wy, (kp * ez - kd * wz) * yaw_scale])
 
     def walk_state(self, data: mujoco.MjData, command: Command) -> dict | None:
         """Advance the stance/swing machine; returns the walking targets {"v": (2,) m/s, "yaw": rad} while
@@ -136,29 +150,37 @@ class WholeBody:
         capture point leaves the feet (balance recovery), and end on landing once there is no need."""
         kin, st, gait = self.kin, self.stepper, self.gait
         t = data.time
-        yaw = self.yaw(data)
+        yaw = self._yaw if self._yaw is not None else self.yaw(data)
         if command.heading is not None:
             self.target_yaw = command.heading
         elif self.target_yaw is None:
             self.target_yaw = yaw
         yaw_err = (self.target_yaw - yaw + math.pi) % (2 * math.pi) - math.pi
-        to_go = np.zeros(2) if command.walk_to is None else np.asarray(command.walk_to, float) - kin.com[:2]
-        speed = float(np.linalg.norm(kin.com_vel[:2]))
+        cx, cy, cz = kin.com.tolist()
+        vx, vy, _ = kin.com_vel.tolist()
+        if command.walk_to is None:
+            gx = gy = 0.0
+        else:
+            wx, wy = (float(v) for v in command.walk_to)
+            gx, gy = wx - cx, wy - cy                  # m still to go
+        to_go = math.hypot(gx, gy)
+        speed = math.hypot(vx, vy)
         asked = command.walk_to is not None or command.heading is not None
         turning = asked and abs(yaw_err) > math.radians(8)     # standing corrects small turns in place
         if st.state == "double":    # a target the COM can reach by leaning over the feet needs no step
-            need_walk = turning or (command.walk_to is not None and float(np.linalg.norm(to_go)) > gait.arrive
+            need_walk = turning or (command.walk_to is not None and to_go > gait.arrive
                                     and not self.inside_feet(data, command.walk_to, margin=-0.04))
         else:
-            need_walk = turning or float(np.linalg.norm(to_go)) > gait.stop_radius
-        capture = kin.com[:2] + kin.com_vel[:2] * math.sqrt(max(kin.com[2], 0.5) / 9.81)
+            need_walk = turning or to_go > gait.stop_radius
+        lead_time = math.sqrt(max(cz, 0.5) / 9.81)
+        capture = (cx + vx * lead_time, cy + vy * lead_time)
         need_balance = not self.inside_feet(data, capture, margin=gait.balance_margin)
-        v_des = to_go * gait.speed_gain
-        n = float(np.linalg.norm(v_des))
+        v_des = np.array([gx * gait.speed_gain, gy * gait.speed_gain])
+        n = math.sqrt(v_des @ v_des)
         if n > gait.speed:
             v_des *= gait.speed / n
         lead = gait.turn_per_step
-        walking = {"v": v_des, "yaw": yaw + float(np.clip(yaw_err, -lead, lead))}
+        walking = {"v": v_des, "yaw": yaw + min(max(yaw_err, -lead), lead)}
         if st.state == "double":
             if command.step_to is not None and not self.stepped:
                 side, landing = command.step_to
@@ -168,8 +190,9 @@ class WholeBody:
                 return walking
             if not (need_walk or need_balance):
                 return None
-            left = heading_frame(yaw).T @ (v_des if need_walk else kin.com_vel[:2])
-            stance = "R" if left[1] > 0.05 else "L"          # step first with the leg on the side to go
+            ux, uy = v_des.tolist() if need_walk else (vx, vy)
+            left = math.cos(yaw) * ux + math.sin(yaw) * uy      # the velocity's part toward the left
+            stance = "R" if left > 0.05 else "L"          # step first with the leg on the side to go
             st.start(t, stance, data.xpos[self.layout.foot[{"L": "R", "R": "L"}[stance]]])
             return walking
         swing = st.swing
@@ -185,21 +208,31 @@ class WholeBody:
                 return None
         return walking
 
-    def inside_feet(self, data: mujoco.MjData, point: np.ndarray, margin: float) -> bool:
-        """Whether ``point`` (2,) m lies within the box around both soles' corners grown by ``margin`` m."""
-        rot = data.geom_xmat[self.foot_geoms].reshape(2, 3, 3)
-        c = (data.geom_xpos[self.foot_geoms][:, None, :2]
-             + (self.sole_corners @ rot.transpose(0, 2, 1))[..., :2]).reshape(-1, 2)
-        return bool(np.all(point >= c.min(axis=0) - margin) and np.all(point <= c.max(axis=0) + margin))
+    def feet_box(self, data: mujoco.MjData) -> tuple[float, float, float, float]:
+        """(x_min, y_min, x_max, y_max) m: the horizontal box around both soles' corners."""
+        xs, ys = [], []
+        for g, (hx, hy) in zip(self.foot_geoms, self.sole_half):
+            r = data.geom_xmat[g].tolist()
+            cx, cy, _ = data.geom_xpos[g].tolist()
+            dx = abs(r[0] * hx) + abs(r[1] * hy)           # a box's corners reach this far from its centre
+            dy = abs(r[3] * hx) + abs(r[4] * hy)
+            xs += (cx - dx, cx + dx)
+            ys += (cy - dy, cy + dy)
+        return min(xs), min(ys), max(xs), max(ys)
+
+    def inside_feet(self, data: mujoco.MjData, point, margin: float) -> bool:
+        """Whether ``point`` (2,) m lies within the box around both soles' corners grown by ``margin`` m
+        (within a tick, the box computed once by ``step``)."""
+        x0, y0, x1, y1 = self._box if self._box is not None else self.feet_box(data)
+        x, y = float(point[0]), float(point[1])
+        return x0 - margin <= x <= x1 + margin and y0 - margin <= y <= y1 + margin
 
     def foot_down(self, data: mujoco.MjData, side: str) -> bool:
         """Whether the foot of ``side`` touches the floor."""
-        L = self.layout
         if data.ncon == 0:
             return False
-        pairs = data.contact.geom[:data.ncon]
-        g, f = L.foot_geom[side], L.floor_geom
-        return bool(np.any(((pairs[:, 0] == g) & (pairs[:, 1] == f)) | ((pairs[:, 1] == g) & (pairs[:, 0] == f))))
+        g, f = self.layout.foot_geom[side], self.layout.floor_geom
+        return any((a == g and b == f) or (a == f and b == g) for a, b in data.contact.geom[:data.ncon].tolist())
 
     def double_stance(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Leg torques (29,) of standing (thesis Fig. 3.6): a COM force through both legs, half each, with
@@ -207,30 +240,33 @@ class WholeBody:
         hip; the pelvis kept upright by a virtual torque the hips share (torque distribution, Eq. 3.8).
         The horizontal COM force is capped so the feet do not slide on the floor."""
         kin, L, stand = self.kin, self.layout, self.gains["stand"]
+        (lx, ly, _), (rx, ry, _) = data.geom_xpos[L.foot_geom["L"]].tolist(), data.geom_xpos[L.foot_geom["R"]].tolist()
+        mid = (0.5 * (lx + rx), 0.5 * (ly + ry))              # m, between the soles
         if command.com is None:
-            mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
-            goal = mid[:2]
+            goal = mid
             if command.walk_to is not None and self.inside_feet(data, command.walk_to, margin=-0.04):
-                goal = np.asarray(command.walk_to, float)       # lean the COM over to the walk's target
-            target = np.array([goal[0], goal[1], self.lunge_height or self.standing_com_height or kin.com[2]])
+                goal = tuple(float(v) for v in command.walk_to)    # lean the COM over to the walk's target
+            target = (goal[0], goal[1], self.lunge_height or self.standing_com_height or float(kin.com[2]))
         else:
-            target = np.asarray(command.com, float).copy()
-            if not self.inside_feet(data, target[:2], margin=-0.04):
-                mid = 0.5 * (data.geom_xpos[L.foot_geom["L"]] + data.geom_xpos[L.foot_geom["R"]])
-                target[:2] = mid[:2]          # a COM target outside the feet would topple the catcher
+            target = tuple(float(v) for v in command.com)
+            if not self.inside_feet(data, target, margin=-0.04):
+                target = (*mid, target[2])         # a COM target outside the feet would topple the catcher
         yaw = self.target_yaw if self.target_yaw is not None else 0.0
         kp, kd = stand["com_kp"], stand["com_kd"]
-        force = kp * (target - kin.com) - kd * kin.com_vel
+        fx, fy, fz = (kp * (g - c) - kd * v for g, c, v in zip(target, kin.com.tolist(), kin.com_vel.tolist()))
         limit = stand["max_shift_force"] * L.mass * 9.81        # feet that would slide cannot move the COM
-        horizontal = math.hypot(force[0], force[1])
+        horizontal = math.hypot(fx, fy)
         if horizontal > limit:
-            force[:2] *= limit / horizontal
-        force *= 0.5
+            scale = limit / horizontal
+            fx, fy = fx * scale, fy * scale
+        force = np.array([fx * 0.5, fy * 0.5, fz * 0.5])
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
+        # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force
         weight = L.mass * 9.81
-        for side, share, thigh in zip(SIDES, self.weight_shares(data), self.thighs):
-            r = data.xpos[thigh] - kin.anchor                    # w_j . ((p - a_j) x z) for a vertical force
-            tau -= (kin.axis[:, 0] * r[:, 1] - kin.axis[:, 1] * r[:, 0]) * (share * weight) * self.mask[f"leg.{side}"]
+        left, right = self.weight_shares(data)
+        support = np.array([left * weight, right * weight, 0.0]).take(self.leg_of)      # N per hinge
+        hip = data.xpos.take(self.hip_of, axis=0)
+        tau -= (kin.axis[:, 0] * (hip[:, 1] - kin.anchor[:, 1]) - kin.axis[:, 1] * (hip[:, 0] - kin.anchor[:, 0])) * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
         return tau
@@ -242,7 +278,7 @@ class WholeBody:
         kin, L, st, gait = self.kin, self.layout, self.stepper, self.gait
         stance, swing = st.state, st.swing
         h_st, h_sw = st.hinge[stance], st.hinge[swing]
-        yaw = self.yaw(data)
+        yaw = self._yaw if self._yaw is not None else self.yaw(data)
         # swing leg: where to land, where the ankle is on its path, angles by IK
         if st.fixed_landing is not None:
             st.planned = st.fixed_landing
@@ -253,33 +289,37 @@ class WholeBody:
         R = data.xmat[L.pelvis].reshape(3, 3)
         hip = data.xpos[self.thighs[SIDES.index(swing)]]
         hx, hy, knee = leg_ik(R.T @ (ankle - hip))
-        q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
         turn = (walking["yaw"] - yaw + math.pi) % (2 * math.pi) - math.pi
-        q_des[h_sw["hip_z"]] = float(np.clip(turn, -0.6, 0.6))       # the swing foot lands facing the heading
+        q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
+        q_des[h_sw["hip_z"]] = min(max(turn, -0.6), 0.6)       # the swing foot lands facing the heading
         q_des[h_sw["ankle_x"]] = -(hx + knee)
         q_des[h_sw["ankle_y"]] = -hy
         # stance leg: knee keeps its bend; hip and ankle are moved by the virtual forces alone
-        for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y"):
-            q_des[h_st[k]] = kin.q[h_st[k]]
+        free = self.stance_free[stance]
+        q_des[free] = kin.q[free]
         target_h = self.standing_com_height or 0.99
-        force = np.array([*(gait.com_kd * (walking["v"] - kin.com_vel[:2])),
-                          gait.com_kp * (target_h - kin.com[2]) - 0.2 * gait.com_kd * kin.com_vel[2]])
+        (cx, cy, cz), (vx, vy, vz) = kin.com.tolist(), kin.com_vel.tolist()
+        vdx, vdy = walking["v"].tolist()
+        fx, fy = gait.com_kd * (vdx - vx), gait.com_kd * (vdy - vy)
+        fz = gait.com_kp * (target_h - cz) - 0.2 * gait.com_kd * vz
         # the weight rides on the stance leg like an inverted pendulum: along the line from ankle to COM
-        line = kin.com - data.xpos[L.foot[stance]]
-        force = force + (L.mass * 9.81 / max(line[2], 0.3)) * line
+        ax, ay, az = data.xpos[L.foot[stance]].tolist()
+        lx, ly, lz = cx - ax, cy - ay, cz - az
+        k = L.mass * 9.81 / max(lz, 0.3)
+        force = np.array([fx + k * lx, fy + k * ly, fz + k * lz])
         mask = self.mask[f"leg.{stance}"]
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * mask
         # the ankle can only push as far as the sole reaches: keep the centre of pressure under the foot
         weight = L.mass * 9.81
         for k, reach in (("ankle_x", SOLE_HALF_LENGTH), ("ankle_y", SOLE_HALF_WIDTH)):
             j = h_st[k]
-            tau[j] = float(np.clip(tau[j], -weight * reach, weight * reach))
+            tau[j] = min(max(float(tau[j]), -weight * reach), weight * reach)
         # torque distribution: the stance hip gives the pelvis its torque, minus what the swing hip does
         t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
-        sw = [h_sw["hip_x"], h_sw["hip_y"], h_sw["hip_z"]]
+        sw = self.hip3[swing]
         sw_tau = self.servo.kp[sw] * (q_des[sw] - kin.q[sw]) - self.servo.kd[sw] * kin.qd[sw]
         t_swing = kin.axis[sw].T @ sw_tau
-        st_hip = [h_st["hip_x"], h_st["hip_y"], h_st["hip_z"]]
+        st_hip = self.hip3[stance]
         tau[st_hip] += kin.axis[st_hip] @ (-t_pelvis - t_swing)
         return tau
 
@@ -301,35 +341,43 @@ class WholeBody:
         """
         kin = self.kin.update(data)
         L = self.layout
-        tau = ctl.anti_gravity(kin)
-
-        q_des = self.q_stand.copy()
-        walking = self.walk_state(data, command)
-        if self.stepper.state == "double":
-            tau += self.double_stance(data, command)
-            if self.lunge_legs is not None:
-                q_des[self.mask["legs"] > 0] = self.lunge_legs
-        else:
-            tau += self.single_stance(data, walking, q_des)
-
-        # Reaching: a virtual force at each active palm, through its arm and a share through the waist.
-        reach = self.gains["reach"]
-        for side, hand in command.hands.items():
-            free = self.arm_free[side]                      # the hand force alone moves these hinges;
-            q_des[free] = kin.q[free]                       # arm twist and wrist keep springs to neutral
-            palm = data.site_xpos[L.palm[side]]
-            mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
-            f = hand.kp * (hand.pos - palm) + hand.kd * (hand.vel - self._vel6[3:])
-            norm = math.sqrt(f @ f)
-            if norm > reach["max_hand_force"]:
-                f *= reach["max_hand_force"] / norm
-            lever = ctl.cross_rows(kin.axis, palm - kin.anchor)
-            tau += (lever @ f) * (self.mask[f"arm.{side}"] + reach["waist_share"] * self.mask["waist"])
-            if hand.normal is not None:
-                tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.mask[f"twist.{side}"]
-
+        self._box, self._yaw = self.feet_box(data), self.yaw(data)      # read once per tick
+        try:
+            tau = ctl.anti_gravity(kin)
+            q_des = self.q_stand.copy()
+            walking = self.walk_state(data, command)
+            if self.stepper.state == "double":
+                tau += self.double_stance(data, command)
+                if self.lunge_legs is not None:
+                    q_des[self.legs] = self.lunge_legs
+            else:
+                tau += self.single_stance(data, walking, q_des)
+            # Reaching: a virtual force at each active palm, through its arm and a share through the waist.
+            for side, hand in command.hands.items():
+                self.add_reach(data, side, hand, q_des, tau)
+        finally:
+            self._box = self._yaw = None
         self.servo.command(data, q_des, tau)
         return tau
+
+    def add_reach(self, data: mujoco.MjData, side: str, hand: HandTarget, q_des: np.ndarray,
+                  tau: np.ndarray) -> None:
+        """Add to ``tau`` (29,) N m the torques of one reaching hand: its virtual palm force through the
+        arm and a share through the waist, then the palm-turning torque. The hand force alone moves the
+        arm's free hinges (their PD targets in ``q_des`` follow them); arm twist and wrist keep springs
+        to neutral."""
+        kin, L, reach = self.kin, self.layout, self.gains["reach"]
+        free = self.arm_free[side]
+        q_des[free] = kin.q[free]
+        palm = data.site_xpos[L.palm[side]]
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
+        f = hand.kp * (hand.pos - palm) + hand.kd * (hand.vel - self._vel6[3:])
+        norm = math.sqrt(f @ f)
+        if norm > reach["max_hand_force"]:
+            f *= reach["max_hand_force"] / norm
+        tau += (kin.levers(palm) @ f) * self.hand_mask[side]
+        if hand.normal is not None:
+            tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.mask[f"twist.{side}"]
 
 
 def _mask(layout: Layout, hinges: np.ndarray) -> np.ndarray:
