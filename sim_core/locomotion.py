@@ -64,9 +64,8 @@ class Gait:
 def heading_frame(yaw: float) -> np.ndarray:
     """(2, 2) rotation whose columns are the forward and left unit vectors of heading ``yaw`` rad
     (yaw 0 faces -Y, left is +X)."""
-    fwd = np.array([math.sin(yaw), -math.cos(yaw)])
-    left = np.array([math.cos(yaw), math.sin(yaw)])
-    return np.stack([fwd, left], axis=1)
+    s, c = math.sin(yaw), math.cos(yaw)
+    return np.array([[s, c], [-c, s]])
 
 
 def inverted_pendulum_step(v: float, h: float) -> float:
@@ -75,10 +74,8 @@ def inverted_pendulum_step(v: float, h: float) -> float:
     return v * math.sqrt(h / G + v * v / (4 * G * G))
 
 
-def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
-    """Point (3,) on the centripetal-free (uniform) Catmull-Rom curve through p0, p1, p2 at s in [0, 1]
-    (the first half runs p0 -> p1, the second p1 -> p2; end tangents mirror the inner ones)."""
-    p0, p1, p2 = (np.asarray(p, float) for p in (p0, p1, p2))
+def _catmull_rom_1d(p0: float, p1: float, p2: float, s: float) -> float:
+    """One coordinate of ``catmull_rom``."""
     pre, post = 2 * p0 - p1, 2 * p2 - p1
     if s < 0.5:
         a, b, c, d, u = pre, p0, p1, p2, 2 * s
@@ -88,18 +85,27 @@ def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
     return 0.5 * ((2 * b) + (-a + c) * u + (2 * a - 5 * b + 4 * c - d) * u2 + (-a + 3 * b - 3 * c + d) * u3)
 
 
+def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
+    """Point (3,) on the centripetal-free (uniform) Catmull-Rom curve through p0, p1, p2 at s in [0, 1]
+    (the first half runs p0 -> p1, the second p1 -> p2; end tangents mirror the inner ones)."""
+    return np.array([_catmull_rom_1d(a, b, c, s) for a, b, c in zip(*(np.asarray(p, float).tolist()
+                                                                         for p in (p0, p1, p2)))])
+
+
 def leg_ik(d: np.ndarray) -> tuple[float, float, float]:
     """Hip x, hip y and knee angles (rad) that put the ankle at ``d`` (3,) m from the hip, in the pelvis
     frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive)."""
-    n = float(np.linalg.norm(d))
-    n = min(max(n, 0.25), THIGH + SHIN - 1e-3)
+    d = np.asarray(d, float)
+    length = math.sqrt(d @ d)
+    n = min(max(length, 0.25), THIGH + SHIN - 1e-3)
     cos_knee = (THIGH**2 + SHIN**2 - n * n) / (2 * THIGH * SHIN)
     knee = math.pi - math.acos(max(-1.0, min(1.0, cos_knee)))
     v_y, v_z = SHIN * math.sin(knee), -(THIGH + SHIN * math.cos(knee))
-    d = d * (n / max(float(np.linalg.norm(d)), 1e-9))
-    hip_y = math.asin(max(-1.0, min(1.0, d[0] / v_z)))
+    scale = n / max(length, 1e-9)
+    dx, dy, dz = (v * scale for v in d.tolist())
+    hip_y = math.asin(max(-1.0, min(1.0, dx / v_z)))
     u_y, u_z = v_y, math.cos(hip_y) * v_z
-    hip_x = math.atan2(d[2], d[1]) - math.atan2(u_z, u_y)
+    hip_x = math.atan2(dz, dy) - math.atan2(u_z, u_y)
     hip_x = (hip_x + math.pi) % (2 * math.pi) - math.pi
     return hip_x, hip_y, knee
 
@@ -154,23 +160,21 @@ class Stepper:
         frame = heading_frame(yaw)
         v = frame.T @ com_vel[:2]                       # (forward, left) m/s
         vd = frame.T @ v_des
-        h = max(com[2], 0.5)
-        step = np.array([inverted_pendulum_step(v[0], h), inverted_pendulum_step(v[1], h)])
-        step += np.array([g.feedback_forward, g.feedback_lateral]) * (v - vd)
-        step[1] += (0.5 if swing == "L" else -0.5) * g.stance_width
-        step = np.clip(step, [-0.45, -0.5], [0.55, 0.5])
-        if swing == "L":
-            step[1] = max(step[1], 0.08)
-        else:
-            step[1] = min(step[1], -0.08)
-        xy = com[:2] + frame @ step
+        h = max(float(com[2]), 0.5)
+        (v_fwd, v_left), (vd_fwd, vd_left) = v.tolist(), vd.tolist()
+        forward = inverted_pendulum_step(v_fwd, h) + g.feedback_forward * (v_fwd - vd_fwd)
+        left = inverted_pendulum_step(v_left, h) + g.feedback_lateral * (v_left - vd_left)
+        left += (0.5 if swing == "L" else -0.5) * g.stance_width
+        forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
+        left = max(left, 0.08) if swing == "L" else min(left, -0.08)
+        xy = com[:2] + frame @ np.array([forward, left])
         return np.array([xy[0], xy[1], 0.0])
 
     def swing_target(self, landing: np.ndarray) -> np.ndarray:
         """Ankle position (3,) m along the swing path at the current phase."""
-        mid = 0.5 * (self.lift_off + landing)
-        mid[2] = self.gait.step_height
+        (x0, y0, _), (x2, y2, z2) = self.lift_off.tolist(), np.asarray(landing, float).tolist()
         s = min(max(self.phi + self.gait.swing_lead, 0.0), 1.0)
-        p = catmull_rom(np.array([*self.lift_off[:2], 0.0]), mid, landing, s)
-        p[2] = max(p[2], 0.0) + ANKLE_HEIGHT
-        return p
+        x = _catmull_rom_1d(x0, 0.5 * (x0 + x2), x2, s)
+        y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
+        z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s)
+        return np.array([x, y, max(z, 0.0) + ANKLE_HEIGHT])
