@@ -57,28 +57,38 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 12.0,
     wall = time.perf_counter()
     n_steps = int(max_time / model.opt.timestep)
     every = max(1, int(round(1.0 / (fps * model.opt.timestep))))
-    for i in range(n_steps):
+    dt = model.opt.timestep
+    i = 0
+    while i < n_steps:
         if i % every == 0:
             frames.append((data.time, data.xpos[L.bodies].copy(), data.xquat[L.bodies].copy()))
         if push is not None:
             force, start, duration = push
             data.xfrc_applied[torso, :3] = force if start <= data.time < start + duration else 0.0
-        mujoco.mj_step1(model, data)
-        if i % CONTROL_EVERY == 0:
+        if i % CONTROL_EVERY:      # no controller tick: MuJoCo steps on its own up to the next tick or frame
+            chunk = 1 if push is not None else min(CONTROL_EVERY - i % CONTROL_EVERY, every - i % every,
+                                                   n_steps - i)
+            if not standing and arrived_at is not None and data.time + (chunk + 0.5) * dt > arrived_at + 1.0:
+                chunk = 1          # the walk may end within these steps: step singly to stop where it ends
+            mujoco.mj_step(model, data, chunk)
+            i += chunk
+        else:
+            mujoco.mj_step1(model, data)
             body.step(data, command)
             external = max(external, _external(data, L, torso if push is not None else None))
-            torque = max(torque, float(np.max(np.abs(data.actuator_force[L.act]) / L.torque_limit)))
+            torque = max(torque, float(np.max(np.abs(data.actuator_force[L.act_rows]) / L.torque_limit)))
             _track_slip(body, data, L, planted, slips)
-            com = data.subtree_com[L.pelvis]
             if data.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
                 fell = "the pelvis dropped below 0.6 m"
-            close = np.linalg.norm(com[:2] - target) < ARRIVED
-            still = body.stepper.state == "double" and np.linalg.norm(data.subtree_linvel[L.pelvis][:2]) < 0.05
+            cx, cy = data.subtree_com[L.pelvis, :2].tolist()
+            close = math.hypot(cx - target[0], cy - target[1]) < ARRIVED
+            still = body.stepper.state == "double" and math.hypot(*data.subtree_linvel[L.pelvis, :2].tolist()) < 0.05
             if arrived_at is None and close and still:
                 arrived_at = float(data.time)
             elif not (close and still):
                 arrived_at = None
-        mujoco.mj_step2(model, data)
+            mujoco.mj_step2(model, data)
+            i += 1
         if fell or (not standing and arrived_at is not None and data.time > arrived_at + 1.0):
             break
     com = data.subtree_com[L.pelvis]
@@ -105,6 +115,8 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 12.0,
 
 def _external(data, L, pushed_body) -> float:
     """Largest external force/torque on the character, leaving out the test push on ``pushed_body``."""
+    if pushed_body is None and not data.xfrc_applied.any() and not data.qfrc_applied.any():
+        return 0.0                       # the usual case, without a push: nothing applied anywhere
     xfrc = data.xfrc_applied[L.bodies].copy()
     if pushed_body is not None:
         xfrc[list(L.bodies).index(pushed_body)] = 0.0
