@@ -19,7 +19,7 @@ import numpy as np
 
 from . import controllers as ctl
 from .locomotion import Gait, Stepper, heading_frame, leg_ik
-from .model import RIGS, SIDES, Layout
+from .model import RIGS, SIDES, Layout, as_rows
 
 GAINS_TOML = RIGS / "catcher" / "gains.toml"
 SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
@@ -95,7 +95,7 @@ class WholeBody:
         self.lunge_legs = None             # leg angles (12,) rad and COM height m held after that step
         self.lunge_height = None
         self.thighs = np.array([layout.model_body(f"thigh.{s}") for s in SIDES])
-        self.foot_geoms = np.array([layout.foot_geom[s] for s in SIDES])
+        self.foot_geoms = [int(layout.foot_geom[s]) for s in SIDES]
         self.sole_half = [tuple(float(v) for v in model.geom_size[g, :2]) for g in self.foot_geoms]  # m
         self.mask = {name: _mask(layout, idx) for name, idx in (
             ("leg.L", layout.leg["L"]), ("leg.R", layout.leg["R"]), ("arm.L", layout.arm["L"]),
@@ -115,7 +115,7 @@ class WholeBody:
         st = self.stepper.hinge
         self.stance_free = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y")])
                             for s in SIDES}
-        self.hip3 = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z")]) for s in SIDES}
+        self.hip3 = {s: as_rows([st[s][k] for k in ("hip_x", "hip_y", "hip_z")]) for s in SIDES}
         self._box = None                   # the feet's box of this tick (feet_box)
         self._yaw = None                   # the pelvis heading of this tick (rad)
 
@@ -261,12 +261,12 @@ class WholeBody:
             fx, fy = fx * scale, fy * scale
         force = np.array([fx * 0.5, fy * 0.5, fz * 0.5])
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
-        # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force
+        # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force,
+        # the z column of the levers of each leg hinge's hip
         weight = L.mass * 9.81
         left, right = self.weight_shares(data)
         support = np.array([left * weight, right * weight, 0.0]).take(self.leg_of)      # N per hinge
-        hip = data.xpos.take(self.hip_of, axis=0)
-        tau -= (kin.axis[:, 0] * (hip[:, 1] - kin.anchor[:, 1]) - kin.axis[:, 1] * (hip[:, 0] - kin.anchor[:, 0])) * support
+        tau -= kin.levers(data.xpos.take(self.hip_of, axis=0))[:, 2] * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
         return tau
@@ -291,7 +291,7 @@ class WholeBody:
         hx, hy, knee = leg_ik(R.T @ (ankle - hip))
         turn = (walking["yaw"] - yaw + math.pi) % (2 * math.pi) - math.pi
         q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
-        q_des[h_sw["hip_z"]] = min(max(turn, -0.6), 0.6)       # the swing foot lands facing the heading
+        hz = q_des[h_sw["hip_z"]] = min(max(turn, -0.6), 0.6)     # the swing foot lands facing the heading
         q_des[h_sw["ankle_x"]] = -(hx + knee)
         q_des[h_sw["ankle_y"]] = -hy
         # stance leg: knee keeps its bend; hip and ankle are moved by the virtual forces alone
@@ -316,22 +316,27 @@ class WholeBody:
             tau[j] = min(max(float(tau[j]), -weight * reach), weight * reach)
         # torque distribution: the stance hip gives the pelvis its torque, minus what the swing hip does
         t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
-        sw = self.hip3[swing]
-        sw_tau = self.servo.kp[sw] * (q_des[sw] - kin.q[sw]) - self.servo.kd[sw] * kin.qd[sw]
-        t_swing = kin.axis[sw].T @ sw_tau
+        sw = self.hip3[swing]                                    # the swing hip's PD torque (3,) N m
+        kp, kd, q, qd = (a[sw].tolist() for a in (self.servo.kp, self.servo.kd, kin.q, kin.qd))
+        sw_tau = np.array([kp[i] * (target - q[i]) - kd[i] * qd[i] for i, target in enumerate((hx, hy, hz))])
+        t_swing = kin.axis[sw].copy().T @ sw_tau
         st_hip = self.hip3[stance]
-        tau[st_hip] += kin.axis[st_hip] @ (-t_pelvis - t_swing)
+        tau[st_hip] += kin.axis[st_hip].copy() @ (-t_pelvis - t_swing)
         return tau
 
     def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
         """Virtual torque (3,) N m on the hand turning its palm (the hand box's thin axis, either face)
         toward ``normal`` (3,), realised through the arm's twist and wrist hinges as tau_j = w_j . T."""
         body = self.layout.hand[side]
-        axis = data.xmat[body].reshape(3, 3)[:, 0]
-        if axis @ normal < 0:
-            axis = -axis
-        reach = self.gains["reach"]
-        return reach["palm_kp"] * ctl.cross3(axis, normal) - reach["palm_kd"] * data.cvel[body, :3]
+        r = data.xmat[body].tolist()
+        ax, ay, az = r[0], r[3], r[6]                      # the hand box's thin axis, world frame
+        nx, ny, nz = (float(v) for v in normal)
+        if ax * nx + ay * ny + az * nz < 0:
+            ax, ay, az = -ax, -ay, -az
+        kp, kd = self.gains["reach"]["palm_kp"], self.gains["reach"]["palm_kd"]
+        wx, wy, wz = data.cvel[body, :3].tolist()
+        return np.array([kp * (ay * nz - az * ny) - kd * wx, kp * (az * nx - ax * nz) - kd * wy,
+                         kp * (ax * ny - ay * nx) - kd * wz])
 
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
         """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
@@ -371,7 +376,10 @@ class WholeBody:
         q_des[free] = kin.q[free]
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
-        f = hand.kp * (hand.pos - palm) + hand.kd * (hand.vel - self._vel6[3:])
+        kp, kd = hand.kp, hand.kd
+        f = np.array([kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
+            np.asarray(hand.pos, float).tolist(), palm.tolist(), np.asarray(hand.vel, float).tolist(),
+            self._vel6[3:].tolist())])                    # N, the virtual spring-damper at the palm
         norm = math.sqrt(f @ f)
         if norm > reach["max_hand_force"]:
             f *= reach["max_hand_force"] / norm
