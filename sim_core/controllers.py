@@ -58,10 +58,11 @@ class Kinematics:
         n = len(layout.hinges)
         # flat indices into subtree_com (nbody, 3) of each hinge's subtree COM: one take() per tick
         self._sub_com_flat = (layout.jnt_body[:, None] * 3 + np.arange(3)).ravel()
-        # Column-major work arrays (6, 29): rows [x y z x y z] of the axes w_j and of p - a_j, so that
-        # the row windows 1:4 and 2:5 are the components rotated by one and by two (a cross product).
+        # Work arrays: rows [x y z x y z] of the axes w_j (6, 29) and of p - a_j for the whole-body COM
+        # and each hinge's subtree COM (2, 6, 29), so that the row windows 1:4 and 2:5 are the
+        # components rotated by one and by two (a cross product is two products and a difference).
         self._axis6 = np.empty((6, n))
-        self._rel6 = np.empty((6, n))
+        self._rel6 = np.empty((2, 6, n))
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
         L = self.layout
@@ -72,20 +73,30 @@ class Kinematics:
         mujoco.mj_subtreeVel(self.model, data)
         self.com = data.subtree_com[L.pelvis].copy()
         self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        self.lever_com = self.levers(self.com)
-        self.lever_sub = self.levers(data.subtree_com.ravel().take(self._sub_com_flat).reshape(-1, 3))
+        rel = self._rel6
+        np.subtract(self.com, self.anchor, out=rel[0, :3].T)
+        np.subtract(data.subtree_com.ravel().take(self._sub_com_flat).reshape(-1, 3), self.anchor,
+                    out=rel[1, :3].T)
+        self.lever_com, self.lever_sub = self._cross(rel)
         self.q = data.qpos[L.qpos_rows].copy()
         self.qd = data.qvel[L.dof_rows].copy()
         return self
 
     def levers(self, point: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p - a_j) for one point ``point`` (3,) m or one per hinge (29, 3), so
-        that w_j . ((p - a_j) x F) = levers[j] . F. The same numbers, and the same (column-major) memory
-        layout, as ``cross_rows`` gives: matrix products with it round exactly as before."""
-        rel, axis = self._rel6, self._axis6
+        that w_j . ((p - a_j) x F) = levers[j] . F."""
+        rel = np.empty((6, len(self.anchor)))
         np.subtract(point, self.anchor, out=rel[:3].T)
-        rel[3:] = rel[:3]
-        return (axis[1:4] * rel[2:5] - axis[2:5] * rel[1:4]).T
+        return self._cross(rel)
+
+    def _cross(self, rel: np.ndarray) -> np.ndarray:
+        """w_j x r_j for rows [x y z] of r in ``rel[..., :3, :]`` ((6, 29) or (k, 6, 29), its rows 3:6 are
+        overwritten): lever rows (29, 3), or k of them. The same numbers as ``cross_rows``, and the same
+        column-major layout, so that matrix products with them round as before."""
+        rel[..., 3:, :] = rel[..., :3, :]
+        axis = self._axis6
+        lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
+        return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
 
 
 def anti_gravity(kin: Kinematics) -> np.ndarray:
@@ -125,11 +136,12 @@ def pd_force(kp: float, kd: float, target, current, target_vel, current_vel) -> 
 
 def orientation_error(q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) rad, world frame, that turns orientation ``q`` into ``q_target`` (wxyz)."""
-    q_inv = np.array([q[0], -q[1], -q[2], -q[3]])
+    q_inv = np.empty(4)
+    mujoco.mju_negQuat(q_inv, q)
     dq = np.empty(4)
     mujoco.mju_mulQuat(dq, q_target, q_inv)
     if dq[0] < 0:
-        dq = -dq
+        np.negative(dq, out=dq)
     err = np.empty(3)
     mujoco.mju_quat2Vel(err, dq, 1.0)
     return err
