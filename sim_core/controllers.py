@@ -55,48 +55,44 @@ class Kinematics:
         self.model, self.layout = model, layout
         self.sub_mass = model.body_subtreemass[layout.jnt_body].copy()
         self.sub_share = self.sub_mass / layout.mass
-        n = len(layout.hinges)
-        # flat indices into subtree_com (nbody, 3) of each hinge's subtree COM: one take() per tick
-        self._sub_com_flat = (layout.jnt_body[:, None] * 3 + np.arange(3)).ravel()
-        # Work arrays: rows [x y z x y z] of the axes w_j (6, 29) and of p - a_j for the whole-body COM
-        # and each hinge's subtree COM (2, 6, 29), so that the row windows 1:4 and 2:5 are the
-        # components rotated by one and by two (a cross product is two products and a difference).
-        self._axis6 = np.empty((6, n))
-        self._rel6 = np.empty((2, 6, n))
+        # Flat indices that gather, from an (n, 3) array of MuJoCo's, rows of the hinges as the columns
+        # of a (6, 29) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
+        # and by two, so a cross product is two products and a difference of contiguous rows.
+        self.jnt6 = rows6(layout.jnt)
+        self.sub6 = rows6(layout.jnt_body)
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
         L = self.layout
         self.axis = data.xaxis[L.jnt_rows].copy()
         self.anchor = data.xanchor[L.jnt_rows].copy()
-        self._axis6[:3] = self.axis.T
-        self._axis6[3:] = self._axis6[:3]
+        self._axis6 = data.xaxis.ravel().take(self.jnt6)
+        self._anchor6 = data.xanchor.ravel().take(self.jnt6)
         mujoco.mj_subtreeVel(self.model, data)
         self.com = data.subtree_com[L.pelvis].copy()
         self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        rel = self._rel6
-        np.subtract(self.com, self.anchor, out=rel[0, :3].T)
-        np.subtract(data.subtree_com.ravel().take(self._sub_com_flat).reshape(-1, 3), self.anchor,
-                    out=rel[1, :3].T)
-        self.lever_com, self.lever_sub = self._cross(rel)
+        self.lever_com = self.levers(self.com)
+        self.lever_sub = self.levers6(data.subtree_com.ravel().take(self.sub6))
         self.q = data.qpos[L.qpos_rows].copy()
         self.qd = data.qvel[L.dof_rows].copy()
         return self
 
     def levers(self, point: np.ndarray) -> np.ndarray:
-        """Lever rows (29, 3) w_j x (p - a_j) for one point ``point`` (3,) m or one per hinge (29, 3), so
-        that w_j . ((p - a_j) x F) = levers[j] . F."""
-        rel = np.empty((6, len(self.anchor)))
-        np.subtract(point, self.anchor, out=rel[:3].T)
-        return self._cross(rel)
+        """Lever rows (29, 3) w_j x (p - a_j) for a point ``point`` (3,) m, so that
+        w_j . ((p - a_j) x F) = levers[j] . F."""
+        return self.levers6(np.array(np.asarray(point, float).tolist() * 2)[:, None])
 
-    def _cross(self, rel: np.ndarray) -> np.ndarray:
-        """w_j x r_j for rows [x y z] of r in ``rel[..., :3, :]`` ((6, 29) or (k, 6, 29), its rows 3:6 are
-        overwritten): lever rows (29, 3), or k of them. The same numbers as ``cross_rows``, and the same
-        column-major layout, so that matrix products with them round as before."""
-        rel[..., 3:, :] = rel[..., :3, :]
-        axis = self._axis6
-        lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
-        return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
+    def levers6(self, points6: np.ndarray) -> np.ndarray:
+        """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
+        [x y z x y z] (see ``rows6``), or (6, 1) for one point. The same numbers as ``cross_rows``, and
+        the same (column-major) layout, so that matrix products with them round as before."""
+        rel, axis = points6 - self._anchor6, self._axis6
+        return (axis[1:4] * rel[2:5] - axis[2:5] * rel[1:4]).T
+
+
+def rows6(ids: np.ndarray) -> np.ndarray:
+    """Flat indices (6, k) into a C-ordered (n, 3) array that gather its rows ``ids`` (k,) as columns
+    [x y z x y z] (``a.ravel().take(rows6(ids))``)."""
+    return np.asarray(ids)[None, :] * 3 + np.array([0, 1, 2, 0, 1, 2])[:, None]
 
 
 def anti_gravity(kin: Kinematics) -> np.ndarray:

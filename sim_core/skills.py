@@ -110,7 +110,7 @@ class WholeBody:
         self.leg_of = np.full(len(layout.hinges), 2)
         for i, side in enumerate(SIDES):
             self.leg_of[layout.leg[side]] = i
-        self.hip_of = self.thighs[np.minimum(self.leg_of, 1)]
+        self.hip6 = ctl.rows6(self.thighs[np.minimum(self.leg_of, 1)])     # see Kinematics.levers6
         self.legs = np.flatnonzero(self.mask["legs"])
         st = self.stepper.hinge
         self.stance_free = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y")])
@@ -266,7 +266,7 @@ class WholeBody:
         weight = L.mass * 9.81
         left, right = self.weight_shares(data)
         support = np.array([left * weight, right * weight, 0.0]).take(self.leg_of)      # N per hinge
-        tau -= kin.levers(data.xpos.take(self.hip_of, axis=0))[:, 2] * support
+        tau -= kin.levers6(data.xpos.ravel().take(self.hip6))[:, 2] * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
         return tau
