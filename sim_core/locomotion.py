@@ -155,26 +155,30 @@ class Stepper:
                 swing: str) -> np.ndarray:
         """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement (Eq. 3.5)
         of the COM velocity, plus feedback on the velocity error, plus half the stance width to the swing
-        leg's side (all in the heading frame)."""
+        leg's side (all in the heading frame). Plain floats; the sums of products are written in the order
+        numpy's 2x2 matrix products take them, so the numbers are the same as with heading_frame."""
         g = self.gait
-        frame = heading_frame(yaw)
-        v = frame.T @ com_vel[:2]                       # (forward, left) m/s
-        vd = frame.T @ v_des
-        h = max(float(com[2]), 0.5)
-        (v_fwd, v_left), (vd_fwd, vd_left) = v.tolist(), vd.tolist()
+        sin, cos = math.sin(yaw), math.cos(yaw)          # heading_frame(yaw): forward (sin, -cos), left (cos, sin)
+        (cx, cy, cz), (vx, vy, _), (vdx, vdy) = (np.asarray(a, float).tolist() for a in (com, com_vel, v_des))
+        v_fwd, v_left = sin * vx + (-cos) * vy, cos * vx + sin * vy          # m/s in the heading frame
+        vd_fwd, vd_left = sin * vdx + (-cos) * vdy, cos * vdx + sin * vdy
+        h = max(cz, 0.5)
         forward = inverted_pendulum_step(v_fwd, h) + g.feedback_forward * (v_fwd - vd_fwd)
         left = inverted_pendulum_step(v_left, h) + g.feedback_lateral * (v_left - vd_left)
         left += (0.5 if swing == "L" else -0.5) * g.stance_width
         forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
         left = max(left, 0.08) if swing == "L" else min(left, -0.08)
-        xy = com[:2] + frame @ np.array([forward, left])
-        return np.array([xy[0], xy[1], 0.0])
+        return np.array([cx + (sin * forward + cos * left), cy + ((-cos) * forward + sin * left), 0.0])
 
     def swing_target(self, landing: np.ndarray) -> np.ndarray:
         """Ankle position (3,) m along the swing path at the current phase."""
+        return np.array(self.swing_point(landing))
+
+    def swing_point(self, landing: np.ndarray) -> tuple[float, float, float]:
+        """``swing_target`` as plain floats (x, y, z) m."""
         (x0, y0, _), (x2, y2, z2) = self.lift_off.tolist(), np.asarray(landing, float).tolist()
         s = min(max(self.phi + self.gait.swing_lead, 0.0), 1.0)
         x = _catmull_rom_1d(x0, 0.5 * (x0 + x2), x2, s)
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
         z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s)
-        return np.array([x, y, max(z, 0.0) + ANKLE_HEIGHT])
+        return x, y, max(z, 0.0) + ANKLE_HEIGHT

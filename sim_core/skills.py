@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from . import controllers as ctl
-from .locomotion import Gait, Stepper, heading_frame, leg_ik
+from .locomotion import Gait, Stepper, leg_ik
 from .model import RIGS, SIDES, Layout, as_rows
 
 GAINS_TOML = RIGS / "catcher" / "gains.toml"
@@ -285,10 +285,10 @@ class WholeBody:
         elif st.phi < FREEZE_LANDING or st.planned is None:  # late in the swing the landing point is kept,
             st.planned = st.landing(kin.com, kin.com_vel, walking["v"], yaw, swing)  # so the foot
         landing = st.planned                                                                    # sets down still
-        ankle = st.swing_target(landing)
-        R = data.xmat[L.pelvis].reshape(3, 3)
-        hip = data.xpos[self.thighs[SIDES.index(swing)]]
-        hx, hy, knee = leg_ik(R.T @ (ankle - hip))
+        ankle = st.swing_point(landing)
+        r = data.xmat[L.pelvis].tolist()                         # pelvis rotation R, row-major
+        dx, dy, dz = (a - h for a, h in zip(ankle, data.xpos[self.thighs[SIDES.index(swing)]].tolist()))
+        hx, hy, knee = leg_ik([r[i] * dx + r[3 + i] * dy + r[6 + i] * dz for i in range(3)])   # R^T (ankle - hip)
         turn = (walking["yaw"] - yaw + math.pi) % (2 * math.pi) - math.pi
         q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
         hz = q_des[h_sw["hip_z"]] = min(max(turn, -0.6), 0.6)     # the swing foot lands facing the heading
@@ -318,10 +318,12 @@ class WholeBody:
         t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
         sw = self.hip3[swing]                                    # the swing hip's PD torque (3,) N m
         kp, kd, q, qd = (a[sw].tolist() for a in (self.servo.kp, self.servo.kd, kin.q, kin.qd))
-        sw_tau = np.array([kp[i] * (target - q[i]) - kd[i] * qd[i] for i, target in enumerate((hx, hy, hz))])
-        t_swing = kin.axis[sw].copy().T @ sw_tau
+        t0, t1, t2 = (kp[i] * (target - q[i]) - kd[i] * qd[i] for i, target in enumerate((hx, hy, hz)))
+        w0, w1, w2 = kin.axis[sw].tolist()                     # world torque of the swing hip: sum_i w_i tau_i
+        t_swing = (w0[k] * t0 + w1[k] * t1 + w2[k] * t2 for k in range(3))
         st_hip = self.hip3[stance]
-        tau[st_hip] += kin.axis[st_hip].copy() @ (-t_pelvis - t_swing)
+        rest = np.array([-p - s for p, s in zip(t_pelvis.tolist(), t_swing)])
+        tau[st_hip] += kin.axis[st_hip].copy() @ rest
         return tau
 
     def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
@@ -345,7 +347,6 @@ class WholeBody:
         over the legs, hips and arms (tests check this), batched into a few matrix products.
         """
         kin = self.kin.update(data)
-        L = self.layout
         self._box, self._yaw = self.feet_box(data), self.yaw(data)      # read once per tick
         try:
             tau = ctl.anti_gravity(kin)
