@@ -76,9 +76,9 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = 12.0,
             mujoco.mj_step1(model, data)
             body.step(data, command)
             external = max(external, _external(data, L, torso if push is not None else None))
-            torque = max(torque, float(np.max(np.abs(data.actuator_force[L.act_rows]) / L.torque_limit)))
+            torque = max(torque, float((np.abs(data.actuator_force[L.act_rows]) / L.torque_limit).max()))
             _track_slip(body, data, L, planted, slips)
-            if data.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
+            if data.xpos[L.pelvis, 2] < FALL_PELVIS_HEIGHT:
                 fell = "the pelvis dropped below 0.6 m"
             cx, cy = data.subtree_com[L.pelvis, :2].tolist()
             close = math.hypot(cx - target[0], cy - target[1]) < ARRIVED
