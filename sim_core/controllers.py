@@ -88,6 +88,12 @@ class Kinematics:
         rel, axis = points6 - self._anchor6, self._axis6
         return (axis[1:4] * rel[2:5] - axis[2:5] * rel[1:4]).T
 
+    def lever_z(self, points_xy: np.ndarray) -> np.ndarray:
+        """The z column (29,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``
+        (2, 29) m: w_j . ((p_j - a_j) x z), the torque per newton of a vertical force at p_j."""
+        rx, ry = points_xy - self._anchor6[:2]
+        return self._axis6[0] * ry - self._axis6[1] * rx
+
 
 def rows6(ids: np.ndarray) -> np.ndarray:
     """Flat indices (6, k) into a C-ordered (n, 3) array that gather its rows ``ids`` (k,) as columns

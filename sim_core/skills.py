@@ -110,7 +110,7 @@ class WholeBody:
         self.leg_of = np.full(len(layout.hinges), 2)
         for i, side in enumerate(SIDES):
             self.leg_of[layout.leg[side]] = i
-        self.hip6 = ctl.rows6(self.thighs[np.minimum(self.leg_of, 1)])     # see Kinematics.levers6
+        self.hip_xy = ctl.rows6(self.thighs[np.minimum(self.leg_of, 1)])[:2]     # see Kinematics.lever_z
         self.legs = np.flatnonzero(self.mask["legs"])
         st = self.stepper.hinge
         self.stance_free = {s: np.array([st[s][k] for k in ("hip_x", "hip_y", "hip_z", "ankle_x", "ankle_y")])
@@ -261,12 +261,11 @@ class WholeBody:
             fx, fy = fx * scale, fy * scale
         force = np.array([fx * 0.5, fy * 0.5, fz * 0.5])
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
-        # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force,
-        # the z column of the levers of each leg hinge's hip
+        # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force
         weight = L.mass * 9.81
         left, right = self.weight_shares(data)
         support = np.array([left * weight, right * weight, 0.0]).take(self.leg_of)      # N per hinge
-        tau -= kin.levers6(data.xpos.ravel().take(self.hip6))[:, 2] * support
+        tau -= kin.lever_z(data.xpos.ravel().take(self.hip_xy)) * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
         return tau

@@ -136,7 +136,8 @@ def _track_slip(body, data, L, planted: dict, slips: list) -> None:
         planted.clear()
         planted[key] = foot
         slips.append(0.0)
-    slips[-1] = max(slips[-1], float(np.linalg.norm(foot - planted[key])))
+    moved = foot - planted[key]
+    slips[-1] = max(slips[-1], math.sqrt(moved @ moved))         # = np.linalg.norm(moved)
 
 
 def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float = 2.5,
