@@ -59,7 +59,8 @@ class Kinematics:
         # of a (6, 29) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
         # and by two, so a cross product is two products and a difference of contiguous rows.
         self.jnt6 = rows6(layout.jnt)
-        self.sub6 = rows6(layout.jnt_body)
+        # the whole-body COM (the pelvis's subtree COM) for every hinge, then each hinge's subtree COM
+        self.com_sub6 = np.stack([rows6(np.full(len(layout.jnt), layout.pelvis)), rows6(layout.jnt_body)])
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
         L = self.layout
@@ -70,8 +71,7 @@ class Kinematics:
         mujoco.mj_subtreeVel(self.model, data)
         self.com = data.subtree_com[L.pelvis].copy()
         self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        self.lever_com = self.levers(self.com)
-        self.lever_sub = self.levers6(data.subtree_com.ravel().take(self.sub6))
+        self.lever_com, self.lever_sub = self.levers6(data.subtree_com.ravel().take(self.com_sub6))
         self.q = data.qpos[L.qpos_rows].copy()
         self.qd = data.qvel[L.dof_rows].copy()
         return self
@@ -83,10 +83,12 @@ class Kinematics:
 
     def levers6(self, points6: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
-        [x y z x y z] (see ``rows6``), or (6, 1) for one point. The same numbers as ``cross_rows``, and
-        the same (column-major) layout, so that matrix products with them round as before."""
+        [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
+        numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
+        round as before."""
         rel, axis = points6 - self._anchor6, self._axis6
-        return (axis[1:4] * rel[2:5] - axis[2:5] * rel[1:4]).T
+        lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
+        return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
 
     def lever_z(self, points_xy: np.ndarray) -> np.ndarray:
         """The z column (29,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``
