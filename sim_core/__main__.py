@@ -146,40 +146,58 @@ def cmd_walk(a) -> tuple[dict, int]:
     return {"outcome": r.outcome, **r.diagnostics}, 0
 
 
-def cmd_bench(a) -> tuple[dict, int]:
-    """Cost of a bare MuJoCo step and of a controlled step on the same model, and catch speed."""
+def _bare_step_seconds(model, qpos: np.ndarray, qvel: np.ndarray, n: int = 1000) -> float:
+    """Wall seconds of one bare ``mj_step`` from the settled standing state, the median of 5 runs of ``n``."""
     import mujoco
+    data = mujoco.MjData(model)
+    times = []
+    for _ in range(5):
+        data.qpos[:], data.qvel[:] = qpos, qvel
+        mujoco.mj_forward(model, data)
+        t0 = time.perf_counter()
+        for _ in range(n // 5):
+            mujoco.mj_step(model, data)
+        times.append((time.perf_counter() - t0) / (n // 5))
+    return float(np.median(times))
+
+
+def cmd_bench(a) -> tuple[dict, int]:
+    """Cost of a bare MuJoCo step and of a controlled step on the same model, and catch speed.
+
+    The machine's load changes while the bench runs, so a bare step is timed next to each controlled
+    episode and each ratio is taken against its own bare step; the figures are medians over --repeat.
+    """
     from .model import load_model
     ball = BallSpec()
     qpos, qvel, _ = standing_state(ball)
     model = load_model(ball)
-    data = mujoco.MjData(model)
-    data.qpos[:], data.qvel[:] = qpos, qvel
-    mujoco.mj_forward(model, data)
-    n = 2000
-    t0 = time.perf_counter()
-    for _ in range(n):
-        mujoco.mj_step(model, data)
-    bare = (time.perf_counter() - t0) / n
     throw = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
     simulate(throw)                                   # warm caches (settled standing state)
-    walls, sims = [], []
+    bares, catches, walks = [], [], []
     for _ in range(a.repeat):
+        bare = _bare_step_seconds(model, qpos, qvel)
         ep = Episode(throw, CatchConfig(), seed=0)
         t0 = time.perf_counter()
         r = ep.run()
-        walls.append(time.perf_counter() - t0)
-        sims.append(r.diagnostics["sim_seconds"])
-    wall, sim = float(np.median(walls)), float(np.median(sims))
-    controlled = wall / (sim / model.opt.timestep)
+        wall = time.perf_counter() - t0
+        sim = r.diagnostics["sim_seconds"]
+        w = walk_to((1.0, -1.0)).diagnostics            # a 1.4 m walk, then standing
+        bare = 0.5 * (bare + _bare_step_seconds(model, qpos, qvel))
+        bares.append(bare)
+        catches.append((wall, sim, wall / (sim / model.opt.timestep)))
+        walks.append(w["wall_seconds"] / (w["sim_seconds"] / model.opt.timestep))
+    bare = float(np.median(bares))
+    controlled = float(np.median([c[2] for c in catches]))
+    walking = float(np.median(walks))
+    wall, sim = float(np.median([c[0] for c in catches])), float(np.median([c[1] for c in catches]))
     t0 = time.perf_counter()
     simulate(throw)
     whole = time.perf_counter() - t0
-    walks = [walk_to((1.0, -1.0)).diagnostics for _ in range(a.repeat)]      # a 1.4 m walk, then standing
-    walking = float(np.median([w["wall_seconds"] / (w["sim_seconds"] / model.opt.timestep) for w in walks]))
     return {"bare_step_us": round(bare * 1e6, 2), "controlled_step_us": round(controlled * 1e6, 2),
-            "step_ratio": round(controlled / bare, 3), "walking_step_us": round(walking * 1e6, 2),
-            "walking_step_ratio": round(walking / bare, 3), "realtime_factor": round(sim / wall, 1),
+            "step_ratio": round(float(np.median([c[2] / b for c, b in zip(catches, bares)])), 3),
+            "walking_step_us": round(walking * 1e6, 2),
+            "walking_step_ratio": round(float(np.median([w / b for w, b in zip(walks, bares)])), 3),
+            "realtime_factor": round(sim / wall, 1),
             "catch_seconds_simulated": sim, "catch_wall_seconds": round(whole, 4),
             "generate_seconds": None, "outcome": r.outcome}, 0
 
