@@ -146,19 +146,16 @@ def cmd_walk(a) -> tuple[dict, int]:
     return {"outcome": r.outcome, **r.diagnostics}, 0
 
 
-def _bare_step_seconds(model, qpos: np.ndarray, qvel: np.ndarray, n: int = 1000) -> float:
-    """Wall seconds of one bare ``mj_step`` from the settled standing state, the median of 5 runs of ``n``."""
+def _bare_step_seconds(model, qpos: np.ndarray, qvel: np.ndarray, n: int = 2000) -> float:
+    """Wall seconds of one bare ``mj_step``: the mean over ``n`` steps from the settled standing state."""
     import mujoco
     data = mujoco.MjData(model)
-    times = []
-    for _ in range(5):
-        data.qpos[:], data.qvel[:] = qpos, qvel
-        mujoco.mj_forward(model, data)
-        t0 = time.perf_counter()
-        for _ in range(n // 5):
-            mujoco.mj_step(model, data)
-        times.append((time.perf_counter() - t0) / (n // 5))
-    return float(np.median(times))
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(model, data)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+    return (time.perf_counter() - t0) / n
 
 
 def cmd_bench(a) -> tuple[dict, int]:
