@@ -121,10 +121,13 @@ class WholeBody:
 
     def weight_shares(self, data: mujoco.MjData) -> tuple[float, float]:
         """How the body's weight is shared between the legs (left, right), from where the COM lies
-        between the two hips (each leg carries its share straight up at its hip)."""
-        x_left, x_right = float(data.xpos[self.thighs[0], 0]), float(data.xpos[self.thighs[1], 0])
-        span = x_left - x_right
-        left = (float(self.kin.com[0]) - x_right) / span if abs(span) > 1e-6 else 0.5
+        between the two hips along the line joining them (each leg carries its share straight up at its
+        hip). The line, not the world X axis: a turned body has its hips apart along any direction."""
+        (lx, ly, _), (rx, ry, _) = data.xpos[self.thighs[0]].tolist(), data.xpos[self.thighs[1]].tolist()
+        cx, cy, _ = self.kin.com.tolist()
+        sx, sy = lx - rx, ly - ry
+        span2 = sx * sx + sy * sy
+        left = ((cx - rx) * sx + (cy - ry) * sy) / span2 if span2 > 1e-12 else 0.5
         left = min(max(left, 0.0), 1.0)
         return left, 1.0 - left
 
