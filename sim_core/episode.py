@@ -110,6 +110,7 @@ class Episode:
         self.peak_hand_force = 0.0
         self.hand_travel = 0.0
         self.arrived = None               # (t, d_ball, d_com) when the hands first reached their targets
+        self.passed_at = None             # time the ball was first seen past the interception point
         self.frames = []
         self.falls_on = np.zeros(self.model.ngeom, bool)   # geoms that mean a fall when on the floor
         self.falls_on[L.char_geoms] = True
@@ -165,7 +166,7 @@ class Episode:
         if t >= self.config.max_time:
             return True
         if self.stop_at_reward and (self.arrived is not None or self.contact_time is not None
-                                    or t >= self.plan.interception_time):
+                                    or self.passed_at is not None):
             return True
         if self.fell_at is not None:
             return t >= self.fell_at + 0.5
@@ -189,6 +190,8 @@ class Episode:
                 d_hand, d_ball, d_com = self.distances()
                 if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
                     self.arrived = (t, d_ball, d_com)
+                if self.passed_at is None and self.ball_passed(t, d_ball):
+                    self.passed_at = t
                 full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
                 if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
                     self.enter(next_phase(self.phase), t)
@@ -221,7 +224,8 @@ class Episode:
 
     def reward(self) -> float | None:
         """Terminal reward of thesis 5.3.3: -20000 if the ball reached the interception point before the
-        hands; 1000 - 200 d_com^2 - 800 d_ball^2 (m) when the hands arrived first; None if declined."""
+        hands; 1000 - 200 d_com^2 - 800 d_ball^2 (m) when the hands arrived first (palms within ARRIVED of
+        their targets, or a catching palm met the ball at the interception point); None if declined."""
         if self.plan.declined:
             return None
         if self.arrived is None:
@@ -257,22 +261,22 @@ class Episode:
             else:
                 hand = self.layout.hand[next(iter(self.grasped))]
                 rel = self.ball_velocity() - self.body_velocity(hand, ball)
-                if self.held_at is None and np.linalg.norm(rel) < HOLD_SPEED:
+                if self.held_at is None and _norm(rel) < HOLD_SPEED:
                     self.held_at = t
                 if self.give is not None:
                     palm = d.site_xpos[L.palm[next(iter(self.grasped))]]
-                    self.hand_travel = max(self.hand_travel, float(np.linalg.norm(palm - self.give.start)))
+                    self.hand_travel = max(self.hand_travel, _dist(palm, self.give.start))
 
     # ---- contacts, grasp, forces -----------------------------------------------------------------
 
     def touching(self, geom: int) -> bool:
+        """Whether the ball and ``geom`` are in contact (a plain list scan: a few contacts at most)."""
         d = self.data
         if d.ncon == 0:
             return False
-        pairs = d.contact.geom[:d.ncon]
         ball = self.layout.ball_geom
-        return bool(np.any(((pairs[:, 0] == ball) & (pairs[:, 1] == geom)) |
-                           ((pairs[:, 1] == ball) & (pairs[:, 0] == geom))))
+        return any((a == ball and b == geom) or (a == geom and b == ball)
+                   for a, b in d.contact.geom[:d.ncon].tolist())
 
     def grasp(self, side: str, t: float) -> None:
         """Weld the ball to the hand in their current relative pose (the hands have no fingers)."""
@@ -291,9 +295,25 @@ class Episode:
         self.grasped[side] = True
         if self.contact_time is None:
             self.contact_time = t
+            self.note_arrival_at_contact(t)
             self.enter("catching", t)
             palm = d.site_xpos[L.palm[side]]
             self.give = Give.at_contact(palm, self.ball_velocity(), self.throw.ball.mass, self.config.f_max)
+
+    def note_arrival_at_contact(self, t: float) -> None:
+        """A catching palm that meets the ball at the interception point has arrived, wherever its target
+        was: the ball touched it before reaching the point, or within ARRIVED of it (the same tolerance as
+        the palms' own arrival test). Without this a caught ball whose palm settled a few cm from its
+        target would score as if the ball had passed the hands."""
+        if self.arrived is None:
+            _, d_ball, d_com = self.distances()
+            if self.passed_at is None and not self.ball_passed(t, d_ball):
+                self.arrived = (t, d_ball, d_com)
+
+    def ball_passed(self, t: float, d_ball: float) -> bool:
+        """Whether the ball has passed the interception point at time ``t`` s, ``d_ball`` m from it: its
+        planned time is over and it is more than ARRIVED away."""
+        return t >= self.plan.interception_time and d_ball >= ARRIVED
 
     def release(self) -> None:
         for side in self.grasped:
@@ -308,7 +328,7 @@ class Episode:
         """|F| N of everything but gravity acting on the ball (the hands, through contact and grasp)."""
         dof = self.layout.ball_dof
         acc = self.data.qacc[dof:dof + 3] - self.model.opt.gravity
-        return float(self.throw.ball.mass * np.linalg.norm(acc))
+        return self.throw.ball.mass * _norm(acc)
 
     def body_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
         """World velocity (3,) m/s of ``point`` moving with ``body``."""
@@ -321,22 +341,20 @@ class Episode:
         d, L = self.data, self.layout
         if d.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
             return "the pelvis dropped below 0.6 m"
-        if d.ncon:
-            pairs = d.contact.geom[:d.ncon]
-            other = np.where(pairs[:, 0] == L.floor_geom, pairs[:, 1],
-                             np.where(pairs[:, 1] == L.floor_geom, pairs[:, 0], -1))
-            hit = other[(other >= 0)]
-            hit = hit[self.falls_on[hit]]
-            if hit.size:
-                return f"the {self.model.geom(int(hit[0])).name} touched the ground"
+        floor = L.floor_geom
+        for a, b in d.contact.geom[:d.ncon].tolist():
+            other = b if a == floor else a if b == floor else -1
+            if other >= 0 and self.falls_on[other]:
+                return f"the {self.model.geom(other).name} touched the ground"
         return ""
 
     def measure(self) -> None:
         """Honesty bookkeeping: external forces on the character (must stay 0) and torque use."""
         d = self.data
         # the ball carries no applied force either, so the whole arrays can be checked
-        external = max(float(np.abs(d.xfrc_applied).max()), float(np.abs(d.qfrc_applied).max()))
-        self.max_external = max(self.max_external, external)
+        if d.xfrc_applied.any() or d.qfrc_applied.any():
+            external = max(float(np.abs(d.xfrc_applied).max()), float(np.abs(d.qfrc_applied).max()))
+            self.max_external = max(self.max_external, external)
         fraction = float(np.max(np.abs(d.actuator_force) * self.inverse_limit))
         self.max_torque_fraction = max(self.max_torque_fraction, fraction)
 
@@ -392,10 +410,14 @@ class Episode:
             policy=self.schedule.name, version=__version__)
 
 
-def _dist(a: np.ndarray, b: np.ndarray) -> float:
-    """Euclidean distance of two small vectors (cheaper than np.linalg.norm in the per-tick path)."""
-    v = a - b
+def _norm(v: np.ndarray) -> float:
+    """Euclidean length of a small vector: np.linalg.norm's sqrt(v . v), without its overhead."""
     return math.sqrt(float(v @ v))
+
+
+def _dist(a: np.ndarray, b: np.ndarray) -> float:
+    """Euclidean distance of two small vectors (m)."""
+    return _norm(a - b)
 
 
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,
