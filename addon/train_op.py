@@ -89,19 +89,21 @@ class TrainingJob:
 
     @property
     def fraction(self) -> float:
-        return self.trainer.done / self.trainer.episodes
+        return self.trainer.completed / max(self.trainer.total, 1)
 
     def tick(self) -> bool:
         """Run the next batch of episodes; False when all are done or the job was cancelled."""
         if self.cancelled:
             return False
         self.trainer.step()
-        return self.trainer.done < self.trainer.episodes
+        return not self.trainer.finished
 
     def status(self) -> str:
         h = self.trainer.history[-50:]
         if not h:
             return "starting"
+        if self.trainer.done >= self.trainer.episodes:
+            return f"calibrating: {self.trainer.completed}/{self.trainer.total} episodes"
         arrived = sum(e["arrived"] for e in h) / len(h)
         return (f"{self.trainer.done}/{self.trainer.episodes} episodes, hands on time in {arrived:.0%} "
                 f"of the last {len(h)}")

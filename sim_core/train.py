@@ -52,7 +52,11 @@ class TrainOptions:
     temperature tau, linear over the episodes: the training policy moves on with probability
     sigmoid(h / tau) (1 = the policy itself; lower = closer to its deterministic use); critic_warmup:
     the first episodes only train the critic (the actor keeps its starting weights); quantile: written
-    into the policy file, the deterministic rule's switching probability (no effect on learning); tiers: suite tiers the throws cycle
+    into the policy file, the deterministic rule's switching probability (no effect on learning), unless
+    calibration chooses it; quantiles, calibration_every: after learning, the deterministic rule is run
+    with each of ``quantiles`` on the same further training throws (not learned from; one per
+    calibration_every learning episodes, so 100 for 600) and the quantile with the best mean reward goes
+    into the file (no calibration throws, as for a few episodes: keep ``quantile``); tiers: suite tiers the throws cycle
     through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
     n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
 
@@ -70,6 +74,8 @@ class TrainOptions:
     temperature: tuple = (1.0, 1.0)
     critic_warmup: int = 100
     quantile: float = 0.5
+    quantiles: tuple = (0.2, 0.3, 0.4, 0.5, 0.6)
+    calibration_every: int = 6
 
     def __post_init__(self):
         if self.shaping not in SHAPINGS:
@@ -82,8 +88,10 @@ class TrainOptions:
             raise ValueError(f"gamma {self.gamma!r} must be in (0, 1] and lam {self.lam!r} in [0, 1]")
         if len(self.temperature) != 2 or not all(0.05 <= t <= 10 for t in self.temperature):
             raise ValueError(f"temperature {self.temperature!r} must be two numbers in [0.05, 10]")
-        if not 0.0 < self.quantile < 1.0:
-            raise ValueError(f"quantile {self.quantile!r} must be between 0 and 1")
+        if not all(0.0 < q < 1.0 for q in (self.quantile, *self.quantiles)) or not self.quantiles:
+            raise ValueError(f"quantile {self.quantile!r} and quantiles {self.quantiles!r} must be between 0 and 1")
+        if self.calibration_every < 1:
+            raise ValueError(f"calibration_every {self.calibration_every!r} must be at least 1")
         if self.batch < 1 or self.chart_every < 1:
             raise ValueError("batch and chart_every must be at least 1")
         bad = [t for t in self.tiers if t not in TIERS]
@@ -138,6 +146,18 @@ def run_episode(job: tuple) -> dict:
         "phase_time": {p: round(v, 4) for p, v in phase_time.items()},
         "outcome": r.outcome if full else None,
     }
+
+
+def run_deterministic(job: tuple) -> float:
+    """Terminal reward (thesis units) of one calibration episode (a picklable job): ``job`` = (suite seed,
+    suite index, tiers, actor (2, F), quantile); the deterministic rule, the episode shortened at the reward."""
+    suite_seed, index, tiers, actor, quantile = job
+    st = suite_throw(suite_seed, index, tiers)
+    schedule = PolicySchedule(Policy(actor, np.zeros_like(actor)), quantile=quantile)
+    ep = Episode(st.throw, CatchConfig(), episode_seed(suite_seed, index), schedule)
+    ep.stop_at_reward = True
+    ep.run()
+    return ep.reward()
 
 
 def decided_before_reward(ep: Episode, t: float) -> bool:
@@ -199,7 +219,11 @@ class Trainer:
         if not (isinstance(episodes, int) and episodes >= 0):
             raise ValueError(f"episodes {episodes!r} must be a whole number, 0 or more (0: the untrained policy)")
         self.episodes, self.seed, self.options = episodes, int(seed), options
-        self.indices = training_throws(episodes, self.seed, options.tiers)
+        calibrating = episodes // options.calibration_every
+        indices = training_throws(episodes + calibrating, self.seed, options.tiers)
+        self.indices = indices[:episodes]
+        self.calibration = [(i, q) for q in options.quantiles for i in indices[episodes:]]
+        self.calibration_rewards: list[float] = []
         start = Policy.untrained(options.init_bias)
         self.actor, self.critic = start.actor.copy(), start.critic.copy()
         self.history: list[dict] = []
@@ -209,13 +233,30 @@ class Trainer:
 
     @property
     def done(self) -> int:
-        """Episodes finished so far."""
+        """Learning episodes finished so far."""
         return len(self.history)
 
+    @property
+    def finished(self) -> bool:
+        """Whether learning and calibration are both done."""
+        return self.done >= self.episodes and len(self.calibration_rewards) >= len(self.calibration)
+
+    @property
+    def total(self) -> int:
+        """Learning plus calibration episodes."""
+        return self.episodes + len(self.calibration)
+
+    @property
+    def completed(self) -> int:
+        """Learning plus calibration episodes finished so far."""
+        return self.done + len(self.calibration_rewards)
+
     def step(self) -> list[dict]:
-        """Run and learn from the next batch of episodes; returns their history entries ([] when done)."""
+        """Run and learn from the next batch of episodes, or run the next batch of calibration episodes
+        once learning is over; returns the learning episodes' history entries ([] otherwise)."""
         n0 = self.done
         if n0 >= self.episodes:
+            self.calibrate_some()
             return []
         o = self.options
         actor = self.actor.copy()
@@ -233,6 +274,26 @@ class Trainer:
             self.history.append(entry)
             entries.append(entry)
         return entries
+
+    def calibrate_some(self) -> None:
+        """Run the next ``batch`` calibration episodes with the learned weights."""
+        k = len(self.calibration_rewards)
+        jobs = [(self.seed, i, tuple(self.options.tiers), self.actor, q)
+                for i, q in self.calibration[k:k + self.options.batch]]
+        run = self.pool.map(run_deterministic, jobs) if self.pool else map(run_deterministic, jobs)
+        self.calibration_rewards.extend(run)
+
+    def calibration_table(self) -> dict:
+        """Mean reward (thesis units) of the calibration throws per quantile, {quantile: mean}, once done."""
+        if not self.calibration or len(self.calibration_rewards) < len(self.calibration):
+            return {}
+        r = np.array(self.calibration_rewards).reshape(len(self.options.quantiles), -1)
+        return {q: round(float(m), 2) for q, m in zip(self.options.quantiles, r.mean(axis=1))}
+
+    def quantile(self) -> float:
+        """The deterministic rule's quantile: the calibrated best (the first of equals), else the option's."""
+        table = self.calibration_table()
+        return max(table, key=table.get) if table else self.options.quantile
 
     def tau(self, n: int) -> float:
         """Exploration temperature of episode ``n``."""
@@ -254,7 +315,12 @@ class Trainer:
                           "does not decline",
                 "decision_interval": DECISION_INTERVAL, "deciding_phases": list(DECIDING),
                 "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
-        return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained", quantile=o.quantile)
+        calibration = self.calibration_table()
+        if calibration:
+            meta["calibration"] = {"throws": f"the next {len(self.calibration) // len(o.quantiles)} throws "
+                                             "of the suite seed the planner does not decline",
+                                   "mean_reward": {str(q): r for q, r in calibration.items()}}
+        return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained", quantile=self.quantile())
 
     def close(self) -> None:
         if self.pool:
@@ -273,20 +339,26 @@ def summarise(history: list[dict], window: int = 100) -> dict:
 def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: int = 2,
           options: TrainOptions = TrainOptions()) -> TrainResult:
     """Train the timing policy on ``episodes`` training throws of suite seed ``seed`` and write it to ``out``
-    (a .npz path; None = do not write). ``episodes=0`` writes the untrained starting policy. ``progress(i, n, entry)`` is called after every episode.
-    ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
+    (a .npz path; None = do not write). ``episodes=0`` writes the untrained starting policy.
+    ``progress(i, n, entry)`` is called after every learning episode (its history entry) and every batch of
+    calibration episodes (entry None). ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
     trainer = Trainer(episodes, seed, options, jobs)
     try:
-        while trainer.done < episodes:
-            for entry in trainer.step():
-                if progress:
-                    progress(entry["n"] + 1, episodes, entry)
+        while not trainer.finished:
+            entries = trainer.step()
+            if progress:
+                for entry in entries:
+                    progress(entry["n"] + 1, trainer.total, entry)
+                if not entries:
+                    progress(trainer.completed, trainer.total, None)
     finally:
         trainer.close()
     wall = time.perf_counter() - trainer.started
     policy = trainer.policy()
     summary = {"episodes": episodes, "seed": seed, "jobs": trainer.jobs, "wall_seconds": round(wall, 2),
-               "options": {**asdict(options), "tiers": list(options.tiers)}, **summarise(trainer.history)}
+               "options": {**asdict(options), "tiers": list(options.tiers)}, **summarise(trainer.history),
+               "quantile": policy.quantile,
+               "calibration": {str(q): r for q, r in trainer.calibration_table().items()}}
     if out is not None:
         path = policy.save(out)
         import hashlib
@@ -296,7 +368,11 @@ def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: 
 
 
 def print_progress(i: int, n: int, entry: dict, _recent: list = []) -> None:   # noqa: B006 (running mean)
-    """A one-line progress bar on stderr with the mean reward of the last 20 episodes."""
+    """A one-line progress bar on stderr with the mean reward of the last 20 episodes (``entry`` None:
+    calibrating)."""
+    if entry is None:
+        progress_bar(i, n, "calibrating the deterministic rule")
+        return
     if i == 1:
         _recent.clear()
     _recent.append(entry["reward"])

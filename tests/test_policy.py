@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 
@@ -13,7 +14,7 @@ from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
 from sim_core.policy import (ARRAY_NAMES, DECIDING, DECISION_INTERVAL, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
                              PolicySchedule, feature_layout, features, load_policy)
-from sim_core.throws import ThrowSpec
+from sim_core.throws import ThrowSpec, episode_seed, suite_throw
 from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
 
 THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
@@ -143,6 +144,31 @@ def test_trainer_steps_and_stops_early():
     assert len(t.step()) == 2 and t.done == 2
     assert len(t.step()) == 1 and t.step() == []
     assert t.policy().meta["episodes_done"] == 3
+
+
+def test_calibration_puts_the_best_quantile_into_the_file():
+    options = dataclasses.replace(QUICK, quantiles=(0.3, 0.6), calibration_every=5)
+    t = Trainer(episodes=10, seed=2, options=options, jobs=1)
+    assert t.total == 10 + 2 * 2                          # 2 calibration throws, each with both quantiles
+    while not t.finished:
+        t.step()
+    table = t.calibration_table()
+    assert set(table) == {0.3, 0.6} and t.completed == t.total
+    policy = t.policy()
+    assert policy.quantile == max(table, key=table.get)
+    assert policy.meta["calibration"]["mean_reward"] == {str(q): r for q, r in table.items()}
+    assert Trainer(episodes=0, seed=2).total == 0        # the untrained policy is not calibrated
+
+
+def test_a_palm_that_meets_the_ball_has_arrived():
+    """Suite throw 2024/1 (step tier): the palm settles about 9 cm from its target, yet it meets the ball
+    at the interception point. That is an arrival (at contact), not the -20000 of a ball that passed."""
+    st = suite_throw(2024, 1)
+    ep = Episode(st.throw, CatchConfig(), episode_seed(2024, 1))
+    r = ep.run()
+    assert r.outcome == "caught"
+    assert ep.arrived is not None and ep.arrived[0] == ep.contact_time
+    assert r.diagnostics["reward"] > 0.0
 
 
 def test_train_and_eval_commands(tmp_path, capsys):
