@@ -99,14 +99,18 @@ class TrainingJob:
         return not self.trainer.finished
 
     def status(self) -> str:
-        h = self.trainer.history[-50:]
+        t = self.trainer
+        h = t.history[-50:]
         if not h:
             return "starting"
-        if self.trainer.done >= self.trainer.episodes:
-            return f"calibrating: {self.trainer.completed}/{self.trainer.total} episodes"
         arrived = sum(e["arrived"] for e in h) / len(h)
-        return (f"{self.trainer.done}/{self.trainer.episodes} episodes, hands on time in {arrived:.0%} "
-                f"of the last {len(h)}")
+        text = f"{t.done}/{t.episodes} episodes, hands on time in {arrived:.0%} of the last {len(h)}"
+        if t.calibration and t.done >= t.episodes:
+            if t.finished:
+                text += f"; switching quantile {t.quantile():g} (calibrated)"
+            else:
+                text += f"; calibrating {len(t.calibration_rewards)}/{len(t.calibration)}"
+        return text
 
     def cancel(self) -> None:
         self.cancelled = True

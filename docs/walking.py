@@ -31,14 +31,36 @@ WALKS = {   # name: (target x, y in the catcher frame m, heading deg or None, ca
 }
 
 
-def strip(bpy, name: str, xy, heading, direction, out: Path) -> dict:
-    render = importlib.import_module(f"{PKG}.addon.render")
-    walking = importlib.import_module(f"{PKG}.sim_core.walking")
+SIZE = (480, 540)   # px, one frame of a strip
+
+
+def catcher_scene(bpy):
+    """An empty file with the bundled catcher added from the panel; returns (context, armature)."""
     bpy.ops.wm.read_homefile(use_empty=True)
     context = bpy.context
     assert bpy.ops.catch_motion.add_catcher() == {'FINISHED'}
     arm = bpy.data.objects["Catcher"]
     context.view_layer.objects.active = arm
+    return context, arm
+
+
+def stage_strip(render, scene, arm, result, direction, *, rows=None, trail: bool = False):
+    """Floor, lights, captions and an orthographic camera from ``direction`` framing the catcher over the
+    result rows ``rows`` (None: all) at SIZE; returns the stage."""
+    width, height = SIZE
+    stage = render.setup_stage(scene, arm, result, resolution=SIZE, caption=True, trail=trail)
+    render.frame_camera(stage.camera, render.framing_points(arm, result, rows), width / height,
+                        direction=direction)
+    view = stage.camera.data.ortho_scale
+    stage.caption.data.size = 0.05 * view
+    stage.caption.location = (-0.46 * view * width / height, 0.42 * view, -1.0)
+    return stage
+
+
+def strip(bpy, name: str, xy, heading, direction, out: Path) -> dict:
+    render = importlib.import_module(f"{PKG}.addon.render")
+    walking = importlib.import_module(f"{PKG}.sim_core.walking")
+    context, arm = catcher_scene(bpy)
     target = context.scene.catch_motion.target
     target.location = (xy[0], xy[1], 0.0)
     target.rotation_euler = (0.0, 0.0, math.radians(heading or 0.0))
@@ -48,12 +70,7 @@ def strip(bpy, name: str, xy, heading, direction, out: Path) -> dict:
     target.hide_render = True
     scene = context.scene
     result = walking.walk_to(xy, heading, fps=scene.render.fps)
-    width, height = 480, 540
-    stage = render.setup_stage(scene, arm, result, resolution=(width, height), caption=True, trail=False)
-    render.frame_camera(stage.camera, render.framing_points(arm, result), width / height, direction=direction)
-    view = stage.camera.data.ortho_scale
-    stage.caption.data.size = 0.05 * view
-    stage.caption.location = (-0.46 * view * width / height, 0.42 * view, -1.0)
+    stage = stage_strip(render, scene, arm, result, direction)
     d = result.diagnostics
     end = scene.frame_start + len(result.times) - 1
     frames = [int(round(f)) for f in np.linspace(scene.frame_start, end, 5)]

@@ -1,10 +1,11 @@
 """The results table of docs/policy.md: trained policy vs fixed schedule vs untrained policy on one suite seed.
 
-    python tools/policy_table.py --seed 31337 --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
+    python tools/policy_table.py --seed 31337 [4242 ...] --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
 
 Trains nothing. Runs the same ``n`` throws of the standard suite (suite seed ``--seed``, the same reaction
 times) with each schedule, exactly as ``python -m sim_core eval --n N --seed S --schedule ...`` does, and
-prints the markdown table (stdout) and one JSON line with the figures (last line). The untrained policy is
+prints the markdown table (stdout) and one JSON line with the figures (last line). With several seeds the
+table pools their throws (n per seed) and adds each seed's mean reward. The untrained policy is
 the starting point of training (``python -m sim_core train --episodes 0``: the actor bias of
 ``TrainOptions.init_bias``, zero elsewhere), written to a temporary file. Re-run it after retraining the
 policy (for example when the simulation changed).
@@ -43,8 +44,8 @@ def run(config: CatchConfig, seed: int, n: int, jobs: int) -> tuple[dict, list[d
     return summarise(episodes), episodes
 
 
-def column(summary: dict, episodes: list[dict]) -> dict:
-    """The table's figures of one schedule."""
+def column(summary: dict, episodes: list[dict], per_seed: dict | None = None) -> dict:
+    """The table's figures of one schedule (``per_seed``: {seed: mean reward}, when pooled)."""
     def caught(es):
         return sum(e["outcome"] == "caught" for e in es)
     tiers = {t: [e for e in episodes if e["tier"] == t] for t in TIERS}
@@ -61,6 +62,7 @@ def column(summary: dict, episodes: list[dict]) -> dict:
         "mean_reward": summary["mean_reward"],
         "phase_distribution": summary["phase_distribution"],
         "max_external_force": summary["max_external_force"],
+        "per_seed": per_seed or {},
     }
 
 
@@ -93,6 +95,8 @@ def table(cols: dict) -> str:
                  *[pct(c["arrived"], c["not_declined"]) for c in cols.values()]])
     rows.append([f"mean terminal reward (thesis 5.3.3, the {c0['not_declined']} not declined)",
                  *[bold(f"{c['mean_reward']:.0f}", c["mean_reward"] == best_reward) for c in cols.values()]])
+    for seed in c0["per_seed"] if len(c0["per_seed"]) > 1 else ():
+        rows.append([f"mean terminal reward, suite seed {seed}", *[f"{c['per_seed'][seed]:.0f}" for c in cols.values()]])
     rows.append(["time in ready / reaching / adapting / catching",
                  *[" / ".join(f"{100 * c['phase_distribution'][p]:.0f}" for p in
                               ("ready", "reaching", "adapting", "catching")) + " %" for c in cols.values()]])
@@ -105,7 +109,7 @@ def table(cols: dict) -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--seed", type=int, default=31337, help="suite seed of the throws (held out: 31337)")
+    p.add_argument("--seed", type=int, nargs="+", default=[31337], help="suite seed(s) of the throws (held out)")
     p.add_argument("--n", type=int, default=150)
     p.add_argument("--policy", default=str(DEFAULT_POLICY), help="the trained policy file")
     p.add_argument("--jobs", type=int, default=1, help="worker processes")
@@ -121,7 +125,10 @@ def main(argv=None) -> int:
         cols = {}
         for name, config in configs.items():
             print(f"{name} ...", file=sys.stderr, flush=True)
-            cols[name] = column(*run(config, a.seed, a.n, a.jobs))
+            runs = {seed: run(config, seed, a.n, a.jobs) for seed in a.seed}
+            episodes = [e for _, es in runs.values() for e in es]
+            cols[name] = column(summarise(episodes), episodes,
+                                {seed: summary["mean_reward"] for seed, (summary, _) in runs.items()})
     print(table(cols))
     print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
                       **{k.split()[0]: {"caught": c["caught"], "mean_reward": round(c["mean_reward"], 1),

@@ -23,15 +23,17 @@ def test_selector_defaults_follow_the_core(context, core):
 
 def test_train_policy_writes_and_selects_the_file(context, core, tmp_path):
     s = context.scene.catch_motion_policy
-    s.schedule, s.train_episodes, s.train_seed = 'FIXED', 3, 2
+    s.schedule, s.train_episodes, s.train_seed = 'FIXED', 12, 2     # 12 episodes: 2 calibration throws
     s.train_out = str(tmp_path / "trained.npz")
     import bpy
     assert bpy.ops.catch_motion.train_policy() == {'FINISHED'}
     assert (tmp_path / "trained.npz").exists()
     policy = core.policy.load_policy(str(tmp_path / "trained.npz"))
-    assert policy.meta["episodes_done"] == 3 and policy.meta["seed"] == 2
+    assert policy.meta["episodes_done"] == 12 and policy.meta["seed"] == 2
+    assert str(policy.quantile) in policy.meta["calibration"]["mean_reward"]
     assert s.schedule == 'POLICY' and s.policy_path == str(tmp_path / "trained.npz")
-    assert s.train_progress == 1.0 and "3/3 episodes" in s.train_status
+    assert s.train_progress == 1.0 and "12/12 episodes" in s.train_status
+    assert f"switching quantile {policy.quantile:g} (calibrated)" in s.train_status
     from bl_ext.dev.catch_motion.addon.train_op import schedule_options
     assert schedule_options(context.scene) == {"schedule": "policy", "policy": str(tmp_path / "trained.npz")}
 
