@@ -7,8 +7,8 @@ they have no decision to learn from). Evaluate on other suite seeds (held-out th
 One episode: the catcher simulates the throw with a stochastic ``PolicySchedule`` (move on with
 probability sigmoid(h) at every 40 ms decision in the ready and reaching phases) and ends as soon as the
 terminal reward of thesis 5.3.3 is known (``Episode.stop_at_reward``): the hands arrived (palms within
-5 cm of their targets before the ball reached the interception point: R = 1000 - 200 d_com^2 - 800
-d_ball^2, m) or the ball got there first (R = -20000). Rewards are multiplied by ``reward_scale`` (1e-3)
+5 cm of their targets before the ball reached the interception point, or a catching palm met the ball
+there: R = 1000 - 200 d_com^2 - 800 d_ball^2, m) or the ball passed first (R = -20000). Rewards are multiplied by ``reward_scale`` (1e-3)
 for the learner: a constant scale, which changes no preference between policies.
 
 Learning, for the decisions s_0 .. s_{K-1} of an episode (phase-specific weight rows):
@@ -20,6 +20,10 @@ potential-based term gamma Phi(s') - Phi(s) with Phi = -potential_scale d_hand, 
 policy unchanged; off by default). The updates are applied after each episode has run, in episode order,
 to a copy of the weights that the next batch of ``batch`` (2) episodes starts from; the batches are the
 same whether they run in 1 or 2 worker processes, so the same seed gives the same policy bit for bit.
+
+After learning, the deterministic rule's quantile is calibrated: the learned weights run deterministically
+with each of ``TrainOptions.quantiles`` on the same further training throws (one per ``calibration_every``
+learning episodes), and the quantile with the best mean reward is written into the policy file.
 """
 
 from __future__ import annotations
@@ -56,8 +60,8 @@ class TrainOptions:
     calibration chooses it; quantiles, calibration_every: after learning, the deterministic rule is run
     with each of ``quantiles`` on the same further training throws (not learned from; one per
     calibration_every learning episodes, so 100 for 600) and the quantile with the best mean reward goes
-    into the file (no calibration throws, as for a few episodes: keep ``quantile``); tiers: suite tiers the throws cycle
-    through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
+    into the file (no calibration throws, as for a few episodes: keep ``quantile``); tiers: suite tiers
+    the throws cycle through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
     n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
 
     alpha_actor: float = 0.05
