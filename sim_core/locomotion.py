@@ -38,7 +38,9 @@ class Gait:
     the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
-    turn_per_step rad (the most the heading target leads the pelvis while turning).
+    turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m (a walk
+    with a heading keeps its facing until the COM is this near the target, then turns on the spot),
+    turn_walk (the share of the walking velocity toward the target kept while turning there).
     """
 
     step_time: float = 0.4
@@ -59,6 +61,8 @@ class Gait:
     stop_speed: float = 0.3
     balance_margin: float = 0.06
     turn_per_step: float = 0.5
+    turn_radius: float = 0.15
+    turn_walk: float = 1.0
 
 
 def heading_frame(yaw: float) -> np.ndarray:

@@ -91,6 +91,7 @@ class WholeBody:
         self.gait = Gait(**self.gains.get("walk", {}))
         self.stepper = Stepper(layout, self.gait)
         self.target_yaw = None
+        self.turn_phase = False            # a walk with a heading has reached its target and turns there
         self.stepped = False               # the one step_to of this WholeBody has been taken
         self.lunge_legs = None             # leg angles (12,) rad and COM height m held after that step
         self.lunge_height = None
@@ -154,11 +155,6 @@ class WholeBody:
         kin, st, gait = self.kin, self.stepper, self.gait
         t = data.time
         yaw = self._yaw if self._yaw is not None else self.yaw(data)
-        if command.heading is not None:
-            self.target_yaw = command.heading
-        elif self.target_yaw is None:
-            self.target_yaw = yaw
-        yaw_err = (self.target_yaw - yaw + math.pi) % (2 * math.pi) - math.pi
         cx, cy, cz = kin.com.tolist()
         vx, vy, _ = kin.com_vel.tolist()
         if command.walk_to is None:
@@ -167,6 +163,17 @@ class WholeBody:
             wx, wy = (float(v) for v in command.walk_to)
             gx, gy = wx - cx, wy - cy                  # m still to go
         to_go = math.hypot(gx, gy)
+        if self.target_yaw is None:
+            self.target_yaw = yaw
+        if command.heading is not None:
+            # position first, then the heading: walking holds the facing it has (turning while walking
+            # couples the yaw into the sideways sway), and the turn is taken on the spot near the target
+            if command.walk_to is not None and not self.turn_phase and to_go > gait.turn_radius:
+                pass                                   # keep self.target_yaw: the facing the walk began with
+            else:
+                self.turn_phase = True
+                self.target_yaw = command.heading
+        yaw_err = (self.target_yaw - yaw + math.pi) % (2 * math.pi) - math.pi
         speed = math.hypot(vx, vy)
         asked = command.walk_to is not None or command.heading is not None
         turning = asked and abs(yaw_err) > math.radians(8)     # standing corrects small turns in place
@@ -182,6 +189,8 @@ class WholeBody:
         n = math.sqrt(v_des @ v_des)
         if n > gait.speed:
             v_des *= gait.speed / n
+        if self.turn_phase and turning:
+            v_des *= gait.turn_walk         # turning on the spot: the position is put right after the turn
         lead = gait.turn_per_step
         walking = {"v": v_des, "yaw": yaw + min(max(yaw_err, -lead), lead)}
         if st.state == "double":

@@ -22,3 +22,15 @@ def test_standing_survives_a_150_newton_push(direction):
     assert not d["fell"]
     assert d["push_force"] == 150.0
     assert d["max_external_force"] == 0.0     # the test push is the only external force
+
+
+@pytest.mark.parametrize("target, heading", [((0.0, -0.08), 90.0), ((0.8, -1.0), 60.0)],
+                         ids=["turn-90-on-the-spot", "walk-and-face-60"])
+def test_walks_to_a_point_and_a_heading(target, heading):
+    d = walk_to(np.array(target), heading).diagnostics
+    assert not d["fell"]
+    assert d["time_to_arrive"] is not None          # came to rest within 10 cm
+    assert d["position_error"] <= 0.10
+    assert d["heading_error_deg"] <= 15.0
+    assert d["max_external_force"] == 0.0
+    assert d["max_torque_fraction"] <= 1.0

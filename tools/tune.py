@@ -8,6 +8,9 @@ for tuning; tests and docs use others.
     .venv/bin/python tools/tune.py --param phase_scale.hand_scale=1:6 --param reach.waist_share=0:0.5 \\
         --tier reach --trials 20 --n 30 --seed 1000 [--write]
     .venv/bin/python tools/tune.py --objective walk --param walk.step_time=0.3:0.5 ... --n 8 --seed 1000
+    .venv/bin/python tools/tune.py --objective heading --param walk.turn_per_step=0.15:0.5 ... --n 12 --seed 1000
+
+(``heading``: walks to random targets that also end facing a random heading within +-90 deg.)
 
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
@@ -68,8 +71,8 @@ def score(summary: dict) -> tuple[float, float]:
 
 
 def run_trial(objective: str, a, tiers, gains: dict) -> dict:
-    if objective == "walk":
-        return evaluate_walks(a.n, a.seed, gains=gains)
+    if objective in ("walk", "heading"):
+        return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading")
     return evaluate(a.n, a.seed, tiers, gains=gains, jobs=a.jobs)
 
 
@@ -93,8 +96,9 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--objective", choices=("catch", "walk"), default="catch",
-                   help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away")
+    p.add_argument("--objective", choices=("catch", "walk", "heading"), default="catch",
+                   help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away; "
+                        "heading: the same walks ending at a random heading too")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
