@@ -45,7 +45,7 @@ def run(config: CatchConfig, seed: int, n: int, jobs: int) -> tuple[dict, list[d
 
 
 def column(summary: dict, episodes: list[dict], per_seed: dict | None = None) -> dict:
-    """The table's figures of one schedule (``per_seed``: {seed: mean reward}, when pooled)."""
+    """The table's figures of one schedule (``per_seed``: {seed: (caught, mean reward)}, when pooled)."""
     def caught(es):
         return sum(e["outcome"] == "caught" for e in es)
     tiers = {t: [e for e in episodes if e["tier"] == t] for t in TIERS}
@@ -63,6 +63,7 @@ def column(summary: dict, episodes: list[dict], per_seed: dict | None = None) ->
         "phase_distribution": summary["phase_distribution"],
         "max_external_force": summary["max_external_force"],
         "per_seed": per_seed or {},
+        "rewards": [e["reward"] for e in played],
     }
 
 
@@ -96,7 +97,11 @@ def table(cols: dict) -> str:
     rows.append([f"mean terminal reward (thesis 5.3.3, the {c0['not_declined']} not declined)",
                  *[bold(f"{c['mean_reward']:.0f}", c["mean_reward"] == best_reward) for c in cols.values()]])
     for seed in c0["per_seed"] if len(c0["per_seed"]) > 1 else ():
-        rows.append([f"mean terminal reward, suite seed {seed}", *[f"{c['per_seed'][seed]:.0f}" for c in cols.values()]])
+        rows.append([f"suite seed {seed}: caught / mean terminal reward",
+                     *[f"{c['per_seed'][seed][0]} / {c['per_seed'][seed][1]:.0f}" for c in cols.values()]])
+    diff = np.subtract(cols[names[0]]["rewards"], cols[names[1]]["rewards"])
+    rows.append([f"{names[0]} minus {names[1]}, reward per throw (mean +- standard error)",
+                 f"{diff.mean():+.0f} +- {diff.std(ddof=1) / np.sqrt(diff.size):.0f}", *[""] * (len(cols) - 1)])
     rows.append(["time in ready / reaching / adapting / catching",
                  *[" / ".join(f"{100 * c['phase_distribution'][p]:.0f}" for p in
                               ("ready", "reaching", "adapting", "catching")) + " %" for c in cols.values()]])
@@ -128,7 +133,8 @@ def main(argv=None) -> int:
             runs = {seed: run(config, seed, a.n, a.jobs) for seed in a.seed}
             episodes = [e for _, es in runs.values() for e in es]
             cols[name] = column(summarise(episodes), episodes,
-                                {seed: summary["mean_reward"] for seed, (summary, _) in runs.items()})
+                                {seed: (sum(e["outcome"] == "caught" for e in es), summary["mean_reward"])
+                                 for seed, (summary, es) in runs.items()})
     print(table(cols))
     print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
                       **{k.split()[0]: {"caught": c["caught"], "mean_reward": round(c["mean_reward"], 1),
