@@ -65,7 +65,7 @@ class TakeJob:
     info: dict = field(default_factory=dict)
     arrival: tuple | None = None
     flight_time: float | None = None
-    schedule: str = "fixed"          # phase timing: "fixed" thresholds or the learned "policy"
+    schedule: str = CatchConfig.schedule   # phase timing: the learned "policy" or the "fixed" thresholds
     policy: str = ""                 # policy .npz for schedule "policy" ("" = the bundled default)
 
 

@@ -36,7 +36,7 @@ import bpy
 import numpy as np
 
 from . import bake, batch, render, scene_setup
-from ..sim_core.config import STRATEGIES
+from ..sim_core.config import STRATEGIES, CatchConfig
 from ..sim_core.model import BallSpec
 from ..sim_core.throws import TIERS, ThrowSpec
 
@@ -166,7 +166,7 @@ def _add_sim(p, *, seed_help="simulation seed") -> None:
     p.add_argument("--strategy", type=str.lower, default="auto", choices=STRATEGIES, help="hand(s) that catch")
     p.add_argument("--seed", type=_nonneg_int, default=0, help=seed_help)
     p.add_argument("--fps", type=_fps, default=30, help="frames/s of the take")
-    p.add_argument("--schedule", type=str.lower, default="fixed", choices=("fixed", "policy"),
+    p.add_argument("--schedule", type=str.lower, default=CatchConfig.schedule, choices=("fixed", "policy"),
                    help="phase timing: fixed thresholds or the learned timing policy")
     p.add_argument("--policy", default="", metavar="PATH",
                    help="policy .npz for --schedule policy (default: the bundled one)")

@@ -17,6 +17,7 @@ import numpy as np
 
 from . import batch
 from .scene_setup import material
+from ..sim_core.config import CatchConfig
 from ..sim_core.model import load_model, skeleton
 from ..sim_core.throws import ThrowSpec
 
@@ -70,7 +71,7 @@ class SweepResult:
 
 
 def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy: str = "auto", fps: int = 30,
-              seed: int = 0, jobs: int = 1, depth: float = 0.0, schedule: str = "fixed",
+              seed: int = 0, jobs: int = 1, depth: float = 0.0, schedule: str = CatchConfig.schedule,
               policy: str = "") -> SweepResult:
     """Simulate one throw per grid cell: from ``release`` to (x, depth, z) in ``flight_time`` s."""
     tjobs = []

@@ -423,5 +423,6 @@ def _dist(a: np.ndarray, b: np.ndarray) -> float:
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,
              schedule=None, gains: dict | None = None) -> EpisodeResult:
     """Simulate one catch of ``throw`` and return its result (see EpisodeResult). ``schedule`` decides
-    phase changes (default: FixedSchedule from the gains file); ``gains`` replaces rigs/catcher/gains.toml."""
+    phase changes (default: ``config.schedule``, the bundled policy or the gains file's FixedSchedule);
+    ``gains`` replaces rigs/catcher/gains.toml."""
     return Episode(throw, config, seed, schedule, gains).run()

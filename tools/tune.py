@@ -30,6 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from sim_core.config import CatchConfig  # noqa: E402
 from sim_core.evaluate import evaluate  # noqa: E402
 from sim_core.walking import evaluate_walks  # noqa: E402
 from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
@@ -73,7 +74,8 @@ def score(summary: dict) -> tuple[float, float]:
 def run_trial(objective: str, a, tiers, gains: dict) -> dict:
     if objective in ("walk", "heading"):
         return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading")
-    return evaluate(a.n, a.seed, tiers, gains=gains, jobs=a.jobs)
+    # the fixed schedule: the gains and thresholds it tunes are the baseline the learned policy is measured against
+    return evaluate(a.n, a.seed, tiers, CatchConfig(schedule="fixed"), gains=gains, jobs=a.jobs)
 
 
 def write_values(path: Path, values: dict) -> None:
