@@ -223,8 +223,8 @@ class Episode:
         return d_hand, d_ball, d_com
 
     def reward(self) -> float | None:
-        """Terminal reward of thesis 5.3.3: -20000 if the ball reached the interception point before the
-        hands; 1000 - 200 d_com^2 - 800 d_ball^2 (m) when the hands arrived first (palms within ARRIVED of
+        """Terminal reward of thesis 5.3.3: -20000 if the ball passed the interception point (``ball_passed``)
+        before the hands arrived; 1000 - 200 d_com^2 - 800 d_ball^2 (m) when the hands arrived first (palms within ARRIVED of
         their targets, or a catching palm met the ball at the interception point); None if declined."""
         if self.plan.declined:
             return None
