@@ -21,6 +21,8 @@ from conftest import ADDON_MODULE
 from channels import action_fcurves
 
 HAND_TOLERANCE = 0.05   # m, ball centre to the hand bone
+HOLD_SLACK = 0.02       # m, how much farther it may get while held: the grasp weld gives about 2.7 cm
+                        # during the catch's give (docs/results.md, the force at contact)
 FOOT_SLIDE = 0.02       # m, horizontal travel of a planted ankle
 
 
@@ -126,7 +128,7 @@ def check_take(context, take, *, hand_bones, foot_bones, mapped):
     assert d <= HAND_TOLERANCE, f"ball {d * 100:.1f} cm from {hand} at the catch frame"
     # held: the ball stays in the hand after the catch
     after = [segment_distance(s["ball"][k], *s[hand][k]) for k in range(f, n)]
-    assert max(after) <= HAND_TOLERANCE + 0.01
+    assert max(after) <= HAND_TOLERANCE + HOLD_SLACK
     for foot in foot_bones:
         heads = s[foot][:, 0]
         slide = np.max(np.linalg.norm(heads[:, :2] - heads[0, :2], axis=1))
