@@ -1,11 +1,12 @@
-"""The results table of docs/policy.md: trained policy vs fixed schedule vs untrained policy on one suite seed.
+"""The results table of docs/policy.md: trained policy vs fixed schedule vs untrained policy on held-out suite seeds.
 
     python tools/policy_table.py --seed 31337 [4242 ...] --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
 
 Trains nothing. Runs the same ``n`` throws of the standard suite (suite seed ``--seed``, the same reaction
 times) with each schedule, exactly as ``python -m sim_core eval --n N --seed S --schedule ...`` does, and
 prints the markdown table (stdout) and one JSON line with the figures (last line). With several seeds the
-table pools their throws (n per seed) and adds each seed's mean reward. The untrained policy is
+table pools their throws (n per seed) and adds each seed's caught count and mean reward; the last rows
+give the trained-minus-fixed reward difference per throw (mean and standard error). The untrained policy is
 the starting point of training (``python -m sim_core train --episodes 0``: the actor bias of
 ``TrainOptions.init_bias``, zero elsewhere), written to a temporary file. Re-run it after retraining the
 policy (for example when the simulation changed).
