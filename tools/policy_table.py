@@ -45,10 +45,13 @@ def run(config: CatchConfig, seed: int, n: int, jobs: int) -> tuple[dict, list[d
     return summarise(episodes), episodes
 
 
+def caught(episodes: list[dict]) -> int:
+    """How many of ``episodes`` (eval's per-episode dicts) were caught."""
+    return sum(e["outcome"] == "caught" for e in episodes)
+
+
 def column(summary: dict, episodes: list[dict], per_seed: dict | None = None) -> dict:
     """The table's figures of one schedule (``per_seed``: {seed: (caught, mean reward)}, when pooled)."""
-    def caught(es):
-        return sum(e["outcome"] == "caught" for e in es)
     tiers = {t: [e for e in episodes if e["tier"] == t] for t in TIERS}
     played = [e for e in episodes if e["reward"] is not None]
     return {
@@ -134,7 +137,7 @@ def main(argv=None) -> int:
             runs = {seed: run(config, seed, a.n, a.jobs) for seed in a.seed}
             episodes = [e for _, es in runs.values() for e in es]
             cols[name] = column(summarise(episodes), episodes,
-                                {seed: (sum(e["outcome"] == "caught" for e in es), summary["mean_reward"])
+                                {seed: (caught(es), summary["mean_reward"])
                                  for seed, (summary, es) in runs.items()})
     print(table(cols))
     print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
