@@ -38,9 +38,12 @@ class Gait:
     the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
-    turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m (a walk
-    with a heading keeps its facing until the COM is this near the target, then turns on the spot),
-    turn_walk (the share of the walking velocity toward the target kept while turning there).
+    turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and
+    turn_speed m/s (a walk with a heading keeps its facing until the COM is this near the target and this
+    slow, then turns on the spot),
+    turn_walk (the share of the walking velocity toward the target kept while turning there),
+    rest_com_kp N/m and rest_com_kd N s/m (the COM gains of double stance during a walk, which bring the
+    body to rest over its target; catches stand with the [stand] gains).
     """
 
     step_time: float = 0.4
@@ -62,7 +65,10 @@ class Gait:
     balance_margin: float = 0.06
     turn_per_step: float = 0.5
     turn_radius: float = 0.15
+    turn_speed: float = 0.15
     turn_walk: float = 1.0
+    rest_com_kp: float = 3000.0
+    rest_com_kd: float = 600.0
 
 
 def heading_frame(yaw: float) -> np.ndarray:

@@ -168,7 +168,8 @@ class WholeBody:
         if command.heading is not None:
             # position first, then the heading: walking holds the facing it has (turning while walking
             # couples the yaw into the sideways sway), and the turn is taken on the spot near the target
-            if command.walk_to is not None and not self.turn_phase and to_go > gait.turn_radius:
+            near = to_go < gait.turn_radius and math.hypot(vx, vy) < gait.turn_speed
+            if command.walk_to is not None and not self.turn_phase and not near:
                 pass                                   # keep self.target_yaw: the facing the walk began with
             else:
                 self.turn_phase = True
@@ -220,6 +221,15 @@ class WholeBody:
                 return None
         return walking
 
+    def feet_yaw(self, data: mujoco.MjData) -> float:
+        """Mean heading rad of the two feet, in the convention of ``yaw``."""
+        sin = cos = 0.0
+        for side in SIDES:
+            r = data.xmat[self.layout.foot[side]]
+            a = math.atan2(-float(r[1]), float(r[4]))
+            sin, cos = sin + math.sin(a), cos + math.cos(a)
+        return math.atan2(sin, cos)
+
     def feet_box(self, data: mujoco.MjData) -> tuple[float, float, float, float]:
         """(x_min, y_min, x_max, y_max) m: the horizontal box around both soles' corners."""
         xs, ys = [], []
@@ -265,6 +275,11 @@ class WholeBody:
                 target = (*mid, target[2])         # a COM target outside the feet would topple the catcher
         yaw = self.target_yaw if self.target_yaw is not None else 0.0
         kp, kd = stand["com_kp"], stand["com_kd"]
+        walk = command.walk_to is not None or command.heading is not None
+        if walk:
+            # standing between steps of a walk: face where the feet face (twisting the pelvis against
+            # them spins the feet on the floor), with the walk's own COM gains for coming to rest
+            yaw, kp, kd = self.feet_yaw(data), self.gait.rest_com_kp, self.gait.rest_com_kd
         fx, fy, fz = (kp * (g - c) - kd * v for g, c, v in zip(target, kin.com.tolist(), kin.com_vel.tolist()))
         limit = stand["max_shift_force"] * L.mass * 9.81        # feet that would slide cannot move the COM
         horizontal = math.hypot(fx, fy)
@@ -280,7 +295,18 @@ class WholeBody:
         tau -= kin.lever_z(data.xpos.ravel().take(self.hip_xy)) * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
         tau -= 0.5 * (kin.axis @ t_pelvis) * self.mask["hips"]
+        if walk:   # each ankle can only push as far as its sole reaches under its share of the weight
+            for side, share in zip(SIDES, (left, right)):
+                self.clip_ankle(tau, side, share * weight)
         return tau
+
+    def clip_ankle(self, tau: np.ndarray, side: str, load: float) -> None:
+        """Keep the ankle torques of ``side`` in ``tau`` (29,) N m within what a sole carrying ``load`` N
+        can give: the centre of pressure stays under the foot."""
+        hinge = self.stepper.hinge[side]
+        for k, reach in (("ankle_x", SOLE_HALF_LENGTH), ("ankle_y", SOLE_HALF_WIDTH)):
+            j = hinge[k]
+            tau[j] = min(max(float(tau[j]), -load * reach), load * reach)
 
     def single_stance(self, data: mujoco.MjData, walking: dict, q_des: np.ndarray) -> np.ndarray:
         """Leg torques (29,) while one foot swings (thesis Fig. 3.5); writes the legs' PD targets into
@@ -288,7 +314,7 @@ class WholeBody:
         base, the weight at the stance hip, and the pelvis torque on the stance hip (Eq. 3.8)."""
         kin, L, st, gait = self.kin, self.layout, self.stepper, self.gait
         stance, swing = st.state, st.swing
-        h_st, h_sw = st.hinge[stance], st.hinge[swing]
+        h_sw = st.hinge[swing]
         yaw = self._yaw if self._yaw is not None else self.yaw(data)
         # swing leg: where to land, where the ankle is on its path, angles by IK
         if st.fixed_landing is not None:
@@ -320,11 +346,7 @@ class WholeBody:
         force = np.array([fx + k * lx, fy + k * ly, fz + k * lz])
         mask = self.mask[f"leg.{stance}"]
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * mask
-        # the ankle can only push as far as the sole reaches: keep the centre of pressure under the foot
-        weight = L.mass * 9.81
-        for k, reach in (("ankle_x", SOLE_HALF_LENGTH), ("ankle_y", SOLE_HALF_WIDTH)):
-            j = h_st[k]
-            tau[j] = min(max(float(tau[j]), -weight * reach), weight * reach)
+        self.clip_ankle(tau, stance, L.mass * 9.81)
         # torque distribution: the stance hip gives the pelvis its torque, minus what the swing hip does
         t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
         sw = self.hip3[swing]                                    # the swing hip's PD torque (3,) N m

@@ -21,9 +21,10 @@ from .result import EpisodeResult
 from .skills import Command, WholeBody, load_gains
 
 ARRIVED = 0.10     # m, within this of the target and standing still counts as arrived
+WALK_TIME = 20.0   # s, a walk not at rest on its target by then has not arrived
 
 
-def walk_to(target, heading_deg: float | None = None, *, max_time: float = 12.0, fps: float = 30.0,
+def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_TIME, fps: float = 30.0,
             gains: dict | None = None, push=None) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
     ``target`` None: stand where the settled pose stands, for ``max_time`` s.

@@ -9,7 +9,7 @@ from sim_core.walking import evaluate_walks, walk_to
 def test_walks_to_random_targets_without_falling():
     r = evaluate_walks(4, seed=2026)
     assert r["fall_rate"] == 0.0
-    assert r["success_rate"] >= 0.75          # arrived within 10 cm and at rest
+    assert r["success_rate"] == 1.0           # arrived within 10 cm and at rest
     assert r["mean_stance_slip"] < 0.01       # m
     assert r["max_external_force"] == 0.0
     assert r["max_torque_fraction"] <= 1.0
@@ -34,3 +34,25 @@ def test_walks_to_a_point_and_a_heading(target, heading):
     assert d["heading_error_deg"] <= 15.0
     assert d["max_external_force"] == 0.0
     assert d["max_torque_fraction"] <= 1.0
+
+
+def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
+    import mujoco
+    from sim_core.model import Layout, load_model
+    from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody
+
+    model = load_model()
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    body = WholeBody(model, layout)
+    body.standing_com_height = 0.99
+    data.qpos[layout.qpos] = body.q_stand + np.random.default_rng(4).normal(0, 0.08, len(layout.hinges))
+    data.qpos[2] = 0.92
+    mujoco.mj_forward(model, data)
+    body.kin.update(data)
+    tau = body.double_stance(data, Command(walk_to=np.array([0.3, -0.5])))
+    weight = layout.mass * 9.81
+    for side, share in zip("LR", body.weight_shares(data)):
+        h = body.stepper.hinge[side]
+        assert abs(tau[h["ankle_x"]]) <= share * weight * SOLE_HALF_LENGTH + 1e-9
+        assert abs(tau[h["ankle_y"]]) <= share * weight * SOLE_HALF_WIDTH + 1e-9

@@ -2,8 +2,9 @@
 
 Each trial draws values for the named parameters (uniform in their ranges, log-uniform when the range
 spans more than a factor of 4), runs suite throws on the training seeds and scores the trial by catch
-rate minus fall rate (falls count double), the mean thesis reward breaking ties. Seeds 1000 and up are
-for tuning; tests and docs use others.
+rate minus fall rate (falls count double), the mean thesis reward breaking ties; walk trials by the share
+arrived minus twice the falls (minus one more if the stance foot slips over 0.9 cm on average), the mean
+time to arrive breaking ties. Seeds 1000 and up are for tuning; tests and docs use others.
 
     .venv/bin/python tools/tune.py --param phase_scale.hand_scale=1:6 --param reach.waist_share=0:0.5 \\
         --tier reach --trials 20 --n 30 --seed 1000 [--write]
@@ -37,6 +38,9 @@ from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
 from sim_core.throws import TIERS  # noqa: E402
 
 
+SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the issue's limit)
+
+
 def parse_param(text: str) -> tuple[str, str, float, float]:
     """'section.key=lo:hi' -> (section, key, lo, hi)."""
     try:
@@ -66,8 +70,10 @@ def with_values(gains: dict, values: dict) -> dict:
 
 def score(summary: dict) -> tuple[float, float]:
     """Higher is better: (success minus twice the falls, a tie-breaker)."""
-    if "success_rate" in summary:      # walks
-        return summary["success_rate"] - 2.0 * summary["fall_rate"], -summary["mean_position_error"]
+    if "success_rate" in summary:      # walks: the sooner at rest on the target the better
+        slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # the issue asks for under 1 cm
+        return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
+                -(summary["mean_time_to_arrive"] or 1e9))
     return summary["catch_rate"] - 2.0 * summary["fall_rate"], summary["mean_reward"] or -1e9
 
 
