@@ -27,7 +27,7 @@ from retargeting import PKG, _setup_bpy  # noqa: E402  (the docs scripts share t
 WALKS = {   # name: (target x, y in the catcher frame m, heading deg or None, camera direction)
     "walk_forward": ((0.0, -1.5), None, (1.0, 0.0, 0.15)),      # seen from its left side
     "walk_sidestep": ((-1.0, -0.08), None, (0.0, -1.0, 0.15)),  # seen from the front
-    "walk_turn": ((0.0, -0.08), 45.0, (0.7, -1.0, 0.25)),
+    "walk_turn": ((0.0, -0.08), 90.0, (0.7, -1.0, 0.25)),
 }
 
 
