@@ -119,18 +119,26 @@ class WholeBody:
         self.hip3 = {s: as_rows([st[s][k] for k in ("hip_x", "hip_y", "hip_z")]) for s in SIDES}
         self._box = None                   # the feet's box of this tick (feet_box)
         self._yaw = None                   # the pelvis heading of this tick (rad)
+        self._frame = None                 # the feet's heading and box in their frame, this tick (feet_frame)
 
-    def weight_shares(self, data: mujoco.MjData) -> tuple[float, float]:
-        """How the body's weight is shared between the legs (left, right), from where the COM lies
-        between the two hips along the line joining them (each leg carries its share straight up at its
-        hip). The line, not the world X axis: a turned body has its hips apart along any direction."""
+    def weight_shares(self, data: mujoco.MjData, point=None) -> tuple[float, float]:
+        """How the body's weight is shared between the legs (left, right), from where ``point`` (2,) m
+        (default the COM) lies between the two hips along the line joining them (each leg carries its
+        share straight up at its hip). The line, not the world X axis: a turned body has its hips apart
+        along any direction."""
         (lx, ly, _), (rx, ry, _) = data.xpos[self.thighs[0]].tolist(), data.xpos[self.thighs[1]].tolist()
-        cx, cy, _ = self.kin.com.tolist()
+        cx, cy = self.kin.com.tolist()[:2] if point is None else (float(point[0]), float(point[1]))
         sx, sy = lx - rx, ly - ry
         span2 = sx * sx + sy * sy
         left = ((cx - rx) * sx + (cy - ry) * sy) / span2 if span2 > 1e-12 else 0.5
         left = min(max(left, 0.0), 1.0)
         return left, 1.0 - left
+
+    def capture_point(self) -> tuple[float, float]:
+        """(x, y) m where the COM would come to rest over a point foot: COM + velocity * sqrt(h / g)."""
+        (cx, cy, cz), (vx, vy, _) = self.kin.com.tolist(), self.kin.com_vel.tolist()
+        lead_time = math.sqrt(max(cz, 0.5) / 9.81)
+        return cx + vx * lead_time, cy + vy * lead_time
 
     def yaw(self, data: mujoco.MjData) -> float:
         """Heading rad of the pelvis about +Z (0 faces -Y; positive turns the face toward +X): the pelvis's
@@ -180,12 +188,10 @@ class WholeBody:
         turning = asked and abs(yaw_err) > math.radians(8)     # standing corrects small turns in place
         if st.state == "double":    # a target the COM can reach by leaning over the feet needs no step
             need_walk = turning or (command.walk_to is not None and to_go > gait.arrive
-                                    and not self.inside_feet(data, command.walk_to, margin=-0.04))
+                                    and not self.over_feet(data, command.walk_to, margin=-0.04))
         else:
             need_walk = turning or to_go > gait.stop_radius
-        lead_time = math.sqrt(max(cz, 0.5) / 9.81)
-        capture = (cx + vx * lead_time, cy + vy * lead_time)
-        need_balance = not self.inside_feet(data, capture, margin=gait.balance_margin)
+        need_balance = not self.inside_feet(data, self.capture_point(), margin=gait.balance_margin)
         v_des = np.array([gx * gait.speed_gain, gy * gait.speed_gain])
         n = math.sqrt(v_des @ v_des)
         if n > gait.speed:
@@ -221,14 +227,46 @@ class WholeBody:
                 return None
         return walking
 
-    def feet_yaw(self, data: mujoco.MjData) -> float:
-        """Mean heading rad of the two feet, in the convention of ``yaw``."""
+    def over_feet(self, data: mujoco.MjData, point, margin: float) -> bool:
+        """Whether ``point`` (2,) m lies within the box around both soles' corners in the frame the feet
+        face, grown by ``margin`` m. After a turn the world-aligned box of ``inside_feet`` is much larger
+        than the feet, and a walk would lean toward a target it cannot reach instead of stepping."""
+        a, u0, v0, u1, v1 = self.feet_frame(data)
+        c, s = math.cos(a), math.sin(a)
+        px, py = float(point[0]), float(point[1])
+        u, v = c * px + s * py, -s * px + c * py
+        return u0 - margin <= u <= u1 + margin and v0 - margin <= v <= v1 + margin
+
+    def feet_frame(self, data: mujoco.MjData) -> tuple[float, float, float, float, float]:
+        """(yaw, u_min, v_min, u_max, v_max): the mean heading rad of the two feet (the convention of
+        ``yaw``) and the box m around both soles' corners in the frame turned by it (within a tick,
+        computed once)."""
+        if self._frame is not None:
+            return self._frame
         sin = cos = 0.0
         for side in SIDES:
             r = data.xmat[self.layout.foot[side]]
             a = math.atan2(-float(r[1]), float(r[4]))
             sin, cos = sin + math.sin(a), cos + math.cos(a)
-        return math.atan2(sin, cos)
+        a = math.atan2(sin, cos)
+        c, s = math.cos(a), math.sin(a)
+        us, vs = [], []
+        for g, (hx, hy) in zip(self.foot_geoms, self.sole_half):
+            r = data.geom_xmat[g].tolist()
+            gx, gy, _ = data.geom_xpos[g].tolist()
+            for sx in (-hx, hx):
+                for sy in (-hy, hy):
+                    x, y = gx + r[0] * sx + r[1] * sy, gy + r[3] * sx + r[4] * sy
+                    us.append(c * x + s * y)
+                    vs.append(-s * x + c * y)
+        frame = (a, min(us), min(vs), max(us), max(vs))
+        if self._box is not None:          # inside a tick
+            self._frame = frame
+        return frame
+
+    def feet_yaw(self, data: mujoco.MjData) -> float:
+        """Mean heading rad of the two feet, in the convention of ``yaw``."""
+        return self.feet_frame(data)[0]
 
     def feet_box(self, data: mujoco.MjData) -> tuple[float, float, float, float]:
         """(x_min, y_min, x_max, y_max) m: the horizontal box around both soles' corners."""
@@ -266,7 +304,7 @@ class WholeBody:
         mid = (0.5 * (lx + rx), 0.5 * (ly + ry))              # m, between the soles
         if command.com is None:
             goal = mid
-            if command.walk_to is not None and self.inside_feet(data, command.walk_to, margin=-0.04):
+            if command.walk_to is not None and self.over_feet(data, command.walk_to, margin=-0.04):
                 goal = tuple(float(v) for v in command.walk_to)    # lean the COM over to the walk's target
             target = (goal[0], goal[1], self.lunge_height or self.standing_com_height or float(kin.com[2]))
         else:
@@ -290,7 +328,9 @@ class WholeBody:
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
         # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force
         weight = L.mass * 9.81
-        left, right = self.weight_shares(data)
+        # during a walk the legs share the weight by where the capture point lies, not the COM: the
+        # centre of pressure then sits ahead of a moving COM and brings it to rest
+        left, right = self.weight_shares(data, self.capture_point() if walk else None)
         support = np.array([left * weight, right * weight, 0.0]).take(self.leg_of)      # N per hinge
         tau -= kin.lever_z(data.xpos.ravel().take(self.hip_xy)) * support
         t_pelvis = self.pelvis_torque(data, yaw, stand["pelvis_kp"], stand["pelvis_kd"])
@@ -395,7 +435,7 @@ class WholeBody:
             for side, hand in command.hands.items():
                 self.add_reach(data, side, hand, q_des, tau)
         finally:
-            self._box = self._yaw = None
+            self._box = self._yaw = self._frame = None
         self.servo.command(data, q_des, tau)
         return tau
 

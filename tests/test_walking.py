@@ -56,3 +56,48 @@ def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
         h = body.stepper.hinge[side]
         assert abs(tau[h["ankle_x"]]) <= share * weight * SOLE_HALF_LENGTH + 1e-9
         assert abs(tau[h["ankle_y"]]) <= share * weight * SOLE_HALF_WIDTH + 1e-9
+
+
+def test_a_turned_stance_leans_only_toward_points_over_its_feet():
+    import math
+
+    import mujoco
+    from sim_core.model import Layout, load_model
+    from sim_core.skills import WholeBody
+
+    model = load_model()
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    body = WholeBody(model, layout)
+    data.qpos[layout.qpos] = body.q_stand
+    data.qpos[2] = 0.92
+    half = math.radians(60.0) / 2                      # the whole body turned 60 degrees about +Z
+    data.qpos[3:7] = [math.cos(half), 0.0, 0.0, math.sin(half)]
+    mujoco.mj_forward(model, data)
+    x0, y0, x1, y1 = body.feet_box(data)
+    mid = ((x0 + x1) / 2, (y0 + y1) / 2)
+    corner = (x1 - 0.05, y1 - 0.05)                     # inside the world-aligned box, beside the feet
+    assert abs(math.degrees(body.feet_yaw(data)) - 60.0) < 1.0
+    assert body.over_feet(data, mid, margin=-0.04)
+    assert body.inside_feet(data, corner, margin=-0.04)
+    assert not body.over_feet(data, corner, margin=-0.04)
+
+
+def test_a_walk_shares_the_weight_by_the_capture_point():
+    import mujoco
+    from sim_core.model import Layout, load_model
+    from sim_core.skills import WholeBody
+
+    model = load_model()
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    body = WholeBody(model, layout)
+    data.qpos[layout.qpos] = body.q_stand
+    data.qpos[2] = 0.92
+    data.qvel[0] = 0.3                                  # the body moves toward +X, its left
+    mujoco.mj_forward(model, data)
+    body.kin.update(data)
+    left_by_com, _ = body.weight_shares(data)
+    left_by_capture, _ = body.weight_shares(data, body.capture_point())
+    assert body.capture_point()[0] > float(body.kin.com[0]) + 0.05
+    assert left_by_capture > left_by_com + 0.2
