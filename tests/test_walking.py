@@ -1,8 +1,13 @@
 """Locomotion (issue 3): walking to random targets and surviving pushes, by joint torques alone."""
 
+import math
+
+import mujoco
 import numpy as np
 import pytest
 
+from sim_core.model import Layout, load_model
+from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody
 from sim_core.walking import evaluate_walks, walk_to
 
 
@@ -36,44 +41,37 @@ def test_walks_to_a_point_and_a_heading(target, heading):
     assert d["max_torque_fraction"] <= 1.0
 
 
-def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
-    import mujoco
-    from sim_core.model import Layout, load_model
-    from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody
 
+def posed_catcher(noise: float = 0.0, yaw_deg: float = 0.0, vx: float = 0.0):
+    """The catcher in its standing pose (hinges jittered by ``noise`` rad), turned ``yaw_deg`` about +Z and
+    moving at ``vx`` m/s along X: (data, layout, body) after mj_forward and a kinematics update."""
     model = load_model()
     data = mujoco.MjData(model)
     layout = Layout(model)
     body = WholeBody(model, layout)
     body.standing_com_height = 0.99
-    data.qpos[layout.qpos] = body.q_stand + np.random.default_rng(4).normal(0, 0.08, len(layout.hinges))
+    data.qpos[layout.qpos] = body.q_stand + np.random.default_rng(4).normal(0, noise, len(layout.hinges))
     data.qpos[2] = 0.92
+    half = math.radians(yaw_deg) / 2
+    data.qpos[3:7] = [math.cos(half), 0.0, 0.0, math.sin(half)]
+    data.qvel[0] = vx
     mujoco.mj_forward(model, data)
     body.kin.update(data)
+    return data, layout, body
+
+
+def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
+    data, layout, body = posed_catcher(noise=0.08)
     tau = body.double_stance(data, Command(walk_to=np.array([0.3, -0.5])))
     weight = layout.mass * 9.81
-    for side, share in zip("LR", body.weight_shares(data)):
+    for side, share in zip("LR", body.weight_shares(data, body.capture_point())):
         h = body.stepper.hinge[side]
         assert abs(tau[h["ankle_x"]]) <= share * weight * SOLE_HALF_LENGTH + 1e-9
         assert abs(tau[h["ankle_y"]]) <= share * weight * SOLE_HALF_WIDTH + 1e-9
 
 
 def test_a_turned_stance_leans_only_toward_points_over_its_feet():
-    import math
-
-    import mujoco
-    from sim_core.model import Layout, load_model
-    from sim_core.skills import WholeBody
-
-    model = load_model()
-    data = mujoco.MjData(model)
-    layout = Layout(model)
-    body = WholeBody(model, layout)
-    data.qpos[layout.qpos] = body.q_stand
-    data.qpos[2] = 0.92
-    half = math.radians(60.0) / 2                      # the whole body turned 60 degrees about +Z
-    data.qpos[3:7] = [math.cos(half), 0.0, 0.0, math.sin(half)]
-    mujoco.mj_forward(model, data)
+    data, _, body = posed_catcher(yaw_deg=60.0)
     x0, y0, x1, y1 = body.feet_box(data)
     mid = ((x0 + x1) / 2, (y0 + y1) / 2)
     corner = (x1 - 0.05, y1 - 0.05)                     # inside the world-aligned box, beside the feet
@@ -84,19 +82,7 @@ def test_a_turned_stance_leans_only_toward_points_over_its_feet():
 
 
 def test_a_walk_shares_the_weight_by_the_capture_point():
-    import mujoco
-    from sim_core.model import Layout, load_model
-    from sim_core.skills import WholeBody
-
-    model = load_model()
-    data = mujoco.MjData(model)
-    layout = Layout(model)
-    body = WholeBody(model, layout)
-    data.qpos[layout.qpos] = body.q_stand
-    data.qpos[2] = 0.92
-    data.qvel[0] = 0.3                                  # the body moves toward +X, its left
-    mujoco.mj_forward(model, data)
-    body.kin.update(data)
+    data, _, body = posed_catcher(vx=0.3)               # moving toward +X, the catcher's left
     left_by_com, _ = body.weight_shares(data)
     left_by_capture, _ = body.weight_shares(data, body.capture_point())
     assert body.capture_point()[0] > float(body.kin.com[0]) + 0.05
