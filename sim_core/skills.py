@@ -163,7 +163,7 @@ class WholeBody:
         kin, st, gait = self.kin, self.stepper, self.gait
         t = data.time
         yaw = self._yaw if self._yaw is not None else self.yaw(data)
-        cx, cy, cz = kin.com.tolist()
+        cx, cy, _ = kin.com.tolist()
         vx, vy, _ = kin.com_vel.tolist()
         if command.walk_to is None:
             gx = gy = 0.0
