@@ -166,6 +166,7 @@ def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: b
             "fall_rate": float(np.mean([r["fell"] for r in rows])),
             "mean_position_error": float(np.mean([r["position_error"] for r in rows])),
             "mean_time_to_arrive": float(np.mean(arrive)) if arrive else None,
+            "longest_time_to_arrive": max(arrive) if arrive else None, "time_allowed": WALK_TIME,
             "mean_stance_slip": float(np.mean([r["mean_stance_slip"] for r in rows])),
             "max_external_force": max(r["max_external_force"] for r in rows),
             "max_torque_fraction": max(r["max_torque_fraction"] for r in rows),
