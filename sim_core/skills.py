@@ -231,16 +231,15 @@ class WholeBody:
         """Whether ``point`` (2,) m lies within the box around both soles' corners in the frame the feet
         face, grown by ``margin`` m. After a turn the world-aligned box of ``inside_feet`` is much larger
         than the feet, and a walk would lean toward a target it cannot reach instead of stepping."""
-        a, u0, v0, u1, v1 = self.feet_frame(data)
-        c, s = math.cos(a), math.sin(a)
+        _, c, s, u0, v0, u1, v1 = self.feet_frame(data)
         px, py = float(point[0]), float(point[1])
         u, v = c * px + s * py, -s * px + c * py
         return u0 - margin <= u <= u1 + margin and v0 - margin <= v <= v1 + margin
 
-    def feet_frame(self, data: mujoco.MjData) -> tuple[float, float, float, float, float]:
-        """(yaw, u_min, v_min, u_max, v_max): the mean heading rad of the two feet (the convention of
-        ``yaw``) and the box m around both soles' corners in the frame turned by it (within a tick,
-        computed once)."""
+    def feet_frame(self, data: mujoco.MjData) -> tuple[float, ...]:
+        """(yaw, cos, sin, u_min, v_min, u_max, v_max): the mean heading rad of the two feet (the
+        convention of ``yaw``), its cosine and sine, and the box m around both soles' corners in the frame
+        turned by it (within a tick, computed once)."""
         if self._frame is not None:
             return self._frame
         sin = cos = 0.0
@@ -259,7 +258,7 @@ class WholeBody:
                     x, y = gx + r[0] * sx + r[1] * sy, gy + r[3] * sx + r[4] * sy
                     us.append(c * x + s * y)
                     vs.append(-s * x + c * y)
-        frame = (a, min(us), min(vs), max(us), max(vs))
+        frame = (a, c, s, min(us), min(vs), max(us), max(vs))
         if self._box is not None:          # inside a tick
             self._frame = frame
         return frame
