@@ -195,11 +195,13 @@ class Episode:
                 full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
                 if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
                     self.enter(next_phase(self.phase), t)
+                command.com_gains = self.com_gains(self.phase)
                 kp, kd = self.hand_gains(self.phase)
                 for s in self.sides:
                     normal = self.plan.normals[s] if self.phase != "ready" else None
                     command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd, normal=normal)
             else:
+                command.com_gains = self.com_gains("catching")
                 kp, kd = self.hand_gains("catching")
                 pos, vel = self.give.target(t - self.contact_time)
                 offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
@@ -238,6 +240,12 @@ class Episode:
         gains = self.body.gains
         scale = gains["phase_scale"]["hand_scale"]
         return gains["phases"][phase]["hand_kp"] * scale, gains["phases"][phase]["hand_kd"] * scale
+
+    def com_gains(self, phase: str) -> tuple[float, float]:
+        """COM virtual-force gains (kp N/m, kd N s/m) of ``phase``: Table 4.1 times the COM scale."""
+        gains = self.body.gains
+        scale = gains["phase_scale"]["com_scale"]
+        return gains["phases"][phase]["com_kp"] * scale, gains["phases"][phase]["com_kd"] * scale
 
     def enter(self, phase: str, t: float) -> None:
         if phase != self.phase:

@@ -60,7 +60,8 @@ class Command:
     walk_to: (2,) m where the COM should end up (None: stay); the character steps there and stands.
     heading: rad, the facing to end with (0 faces -Y; None keeps the present one).
     step_to: (side, (2,) m): one step of that foot to that point, then stand (a lunge to reach farther);
-    taken once per WholeBody.
+    taken once per WholeBody. com_gains: (kp N/m, kd N s/m) of the standing COM force (None: the [stand]
+    gains), the catching phases' own.
     """
 
     com: np.ndarray | None = None
@@ -68,6 +69,7 @@ class Command:
     walk_to: np.ndarray | None = None
     heading: float | None = None
     step_to: tuple | None = None
+    com_gains: tuple | None = None
 
 
 class WholeBody:
@@ -311,7 +313,7 @@ class WholeBody:
             if not self.inside_feet(data, target, margin=-0.04):
                 target = (*mid, target[2])         # a COM target outside the feet would topple the catcher
         yaw = self.target_yaw if self.target_yaw is not None else 0.0
-        kp, kd = stand["com_kp"], stand["com_kd"]
+        kp, kd = command.com_gains or (stand["com_kp"], stand["com_kd"])
         walk = command.walk_to is not None or command.heading is not None
         if walk:
             # standing between steps of a walk: face where the feet face (twisting the pelvis against
@@ -442,11 +444,13 @@ class WholeBody:
                   tau: np.ndarray) -> None:
         """Add to ``tau`` (29,) N m the torques of one reaching hand: its virtual palm force through the
         arm and a share through the waist, then the palm-turning torque. The hand force alone moves the
-        arm's free hinges (their PD targets in ``q_des`` follow them); arm twist and wrist keep springs
-        to neutral."""
+        arm's free hinges and the waist (their PD targets in ``q_des`` follow them, so the body leans
+        into a far reach instead of its waist spring holding it upright); arm twist and wrist keep
+        springs to neutral."""
         kin, L, reach = self.kin, self.layout, self.gains["reach"]
         free = self.arm_free[side]
         q_des[free] = kin.q[free]
+        q_des[L.waist] = kin.q[L.waist]
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
         kp, kd = hand.kp, hand.kd

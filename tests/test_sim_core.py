@@ -15,7 +15,7 @@ import pytest
 from sim_core import controllers as ctl
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
-from sim_core.episode import simulate
+from sim_core.episode import Episode, simulate
 from sim_core.evaluate import evaluate
 from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
 from sim_core.planner import choose_strategy, plan
@@ -49,7 +49,8 @@ def test_stands_ten_seconds_with_feet_planted(capsys):
     assert out["position_error"] < 0.02
 
 
-def test_fast_controller_tick_matches_reference_functions():
+@pytest.mark.parametrize("com_gains", [None, (882.4, 88.24)])
+def test_fast_controller_tick_matches_reference_functions(com_gains):
     model = load_model()
     data = mujoco.MjData(model)
     layout = Layout(model)
@@ -59,14 +60,15 @@ def test_fast_controller_tick_matches_reference_functions():
     data.qpos[2] = 0.92
     mujoco.mj_forward(model, data)
     hand = HandTarget(np.array([0.4, -0.4, 1.3]), kp=500.0, kd=20.0)
-    tau = body.step(data, Command(hands={"L": hand}))
+    tau = body.step(data, Command(hands={"L": hand}, com_gains=com_gains))
 
     kin = ctl.Kinematics(model, layout).update(data)
     ref = ctl.anti_gravity(kin)
     mid = 0.5 * (data.geom_xpos[layout.foot_geom["L"]] + data.geom_xpos[layout.foot_geom["R"]])
     target = np.array([mid[0], mid[1], 0.99])
     stand = body.gains["stand"]
-    force = stand["com_kp"] * (target - kin.com) - stand["com_kd"] * kin.com_vel
+    kp, kd = com_gains or (stand["com_kp"], stand["com_kd"])
+    force = kp * (target - kin.com) - kd * kin.com_vel
     for side, share in zip("LR", body.weight_shares(data)):
         ref += ctl.com_force(kin, 0.5 * force, layout.leg[side])
         hip = data.xpos[layout.model_body(f"thigh.{side}")]
@@ -85,6 +87,19 @@ def test_fast_controller_tick_matches_reference_functions():
     ref += ctl.point_force(kin, palm, f, layout.arm["L"])
     ref += body.gains["reach"]["waist_share"] * ctl.point_force(kin, palm, f, layout.waist)
     np.testing.assert_allclose(tau, ref, atol=1e-9)
+    # a reaching hand frees the waist: its servo targets are where it is, the hand force bends it
+    q_des = data.ctrl[layout.act] - tau / body.servo.kp
+    np.testing.assert_allclose(q_des[layout.waist], kin.q[layout.waist], atol=1e-9)
+
+
+def test_catching_phases_use_the_com_gains_of_table_4_1():
+    episode = Episode(DEFAULT, CatchConfig(), seed=0)
+    gains = episode.body.gains
+    ready, adapting = episode.com_gains("ready"), episode.com_gains("adapting")
+    assert ready[0] == pytest.approx(gains["stand"]["com_kp"], rel=0.01)    # waiting stands as firmly
+    assert adapting == pytest.approx((gains["phases"]["adapting"]["com_kp"] * gains["phase_scale"]["com_scale"],
+                                      gains["phases"]["adapting"]["com_kd"] * gains["phase_scale"]["com_scale"]))
+    assert adapting[0] < ready[0]
 
 
 def test_default_throw_is_caught_honestly():
@@ -186,3 +201,14 @@ def test_suite_throws_depend_only_on_seed_and_index():
     a = standard_suite(10, 4)
     b = standard_suite(5, 4)
     assert [t.throw for t in a[:5]] == [t.throw for t in b]
+
+
+def test_a_far_ball_is_planned_with_the_widest_lunge_and_a_lean(monkeypatch):
+    from sim_core import planner
+    far = ThrowSpec.aimed([1.0, -6, 1.6], [1.25, 0, 1.43], 1.4)     # 1.25 m to the left at shoulder height
+    p = plan(far, CatchConfig())
+    assert not p.declined and p.strategy == "left"
+    assert p.interception_com[0] == pytest.approx(max(planner.LUNGE_SHIFTS) + planner.STANDING_COM[0])
+    assert p.step[0] == "L" and p.step[1][0] > 0.7                  # the left foot steps out wide
+    monkeypatch.setattr(planner, "LEAN_REACH", planner.REACH)      # without the lean it is out of reach
+    assert plan(far, CatchConfig()).declined
