@@ -31,6 +31,7 @@ BOTH_CENTRE = np.array([0.0, -0.40, 1.30])  # m, where two hands meet most comfo
 BOTH_ANCHOR = np.array([0.0, 0.0, 1.43])    # m, between the shoulders
 REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
 LEAN_REACH = 0.72     # m, the same with the waist leaning all it can: tried last, with the largest lunge
+LEAN_BEHIND = 0.1     # m, and then a ball beside the body may be met this far behind the frontal plane
 NEAREST = 0.35        # m, nearest palm distance from the shoulder (closer looks cramped)
 FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
 BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
@@ -83,7 +84,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring). If no
     point of the path can be reached standing, a lunge (one side step, then leaning over the wide
     stance) moves the shoulders sideways by up to the largest of LUNGE_SHIFTS, when there is time; the
-    last resort adds a full lean of the waist to the largest lunge (LEAN_REACH)."""
+    last resort adds a full lean of the waist to the largest lunge (LEAN_REACH, LEAN_BEHIND)."""
     strategy = choose_strategy(throw, config.strategy)
     t_plane = throw.time_at_plane(0.0)
     t_end = min(t_plane + 0.15, config.max_time) if math.isfinite(t_plane) else config.max_time
@@ -95,9 +96,11 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     x_pass = float(throw.position(t_plane if math.isfinite(t_plane) else 1.0)[0])
     lateral = np.array([1.0 if x_pass > 0 else -1.0, 0.0, 0.0])
     shifts = [0.0] + ([] if strategy == "both" else list(LUNGE_SHIFTS))
-    moves = [(shift, REACH) for shift in shifts] + ([(shifts[-1], LEAN_REACH)] if len(shifts) > 1 else [])
-    for shift, arm_reach in moves:
-        ok, checks, dist, comfort = reachable(path, strategy, shift * lateral, arm_reach)
+    moves = [(shift, REACH, 0.0) for shift in shifts]
+    if len(shifts) > 1:
+        moves.append((shifts[-1], LEAN_REACH, LEAN_BEHIND))
+    for shift, arm_reach, behind in moves:
+        ok, checks, dist, comfort = reachable(path, strategy, shift * lateral, arm_reach, behind)
         if shift > 0:
             ok &= times >= LUNGE_READY
         if ok.any():
@@ -106,9 +109,9 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         ok, checks, dist, _ = reachable(path, strategy, np.zeros(3))
         i = int(np.argmin(dist))
         why = [name for name, passed in checks.items() if not passed[i]]
-        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), standing or with "
-                  f"a {max(shifts):.2f} m lunge and a lean: where it comes nearest, at {path[i].round(2).tolist()} m, "
-                  f"it is {' and '.join(why)}")
+        how = "standing" if len(shifts) == 1 else f"standing or with a {max(shifts):.2f} m lunge and a lean"
+        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), {how}: where it "
+                  f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
         return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
     energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
     energy[~ok] = np.inf
@@ -124,9 +127,11 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
                 step=step)
 
 
-def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: float = REACH):
+def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: float = REACH,
+              behind: float = 0.0):
     """Which points of ``path`` (n, 3) m the hand(s) of ``strategy`` can reach with the body moved by
-    ``shift`` (3,) m and one arm reaching ``arm_reach`` m: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m, comfortable
+    ``shift`` (3,) m, one arm reaching ``arm_reach`` m and a ball beside the body met up to ``behind`` m
+    behind the frontal plane: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m, comfortable
     hand point (3,) m)."""
     if strategy == "both":
         anchor, comfort, reach = BOTH_ANCHOR + shift, BOTH_CENTRE + shift, BOTH_REACH
@@ -135,7 +140,7 @@ def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: flo
         anchor, comfort, reach = SHOULDER[side] + shift, SHOULDER[side] + COMFORT + shift, arm_reach
     dist = np.linalg.norm(path - anchor, axis=1)
     beside_or_above = (np.abs(path[:, 0] - shift[0]) > 0.3) | (path[:, 2] > 1.75)
-    in_front = (path[:, 1] <= FRONT) | (beside_or_above & (path[:, 1] <= 0.0))
+    in_front = (path[:, 1] <= FRONT) | (beside_or_above & (path[:, 1] <= behind))
     checks = {
         "beyond the arm's reach": dist <= reach,
         "too close to the chest": dist >= NEAREST,

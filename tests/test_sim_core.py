@@ -212,3 +212,11 @@ def test_a_far_ball_is_planned_with_the_widest_lunge_and_a_lean(monkeypatch):
     assert p.step[0] == "L" and p.step[1][0] > 0.7                  # the left foot steps out wide
     monkeypatch.setattr(planner, "LEAN_REACH", planner.REACH)      # without the lean it is out of reach
     assert plan(far, CatchConfig()).declined
+
+
+def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
+    from sim_core.planner import LEAN_BEHIND, reachable
+    beside_behind = np.array([[1.0, 0.05, 1.45]])          # 0.8 m left of the shoulder, 5 cm behind it
+    shift = np.array([0.36, 0.0, 0.0])
+    assert not reachable(beside_behind, "left", shift, 0.72)[0][0]
+    assert reachable(beside_behind, "left", shift, 0.72, LEAN_BEHIND)[0][0]
