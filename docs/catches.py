@@ -26,14 +26,14 @@ from retargeting import PKG, _setup_bpy  # noqa: E402  (the docs scripts share t
 from walking import catcher_scene, stage_strip  # noqa: E402
 
 CATCHES = {   # name: (planned hands, tiers it may come from, camera direction)
-    "catch_left": ("left", ("reach",), (0.8, -1.0, 0.25)),      # seen from the front, on its left (+X)
+    "catch_left": ("left", ("walk",), (0.8, -1.0, 0.25)),       # seen from the front, on its left (+X)
     "catch_right": ("right", ("step",), (-0.8, -1.0, 0.25)),    # from the front, on its right
-    "catch_both": ("both", ("reach", "step"), (0.3, -1.0, 0.3)),
+    "catch_both": ("both", ("reach",), (0.3, -1.0, 0.3)),
 }
 OFFSETS = (-0.45, -0.2, 0.0, 0.2, 0.5)   # s, frames of the strip around the hand-ball contact
 
 
-def find_throw(sim, seed: int, strategy: str, tiers, taken: set, limit: int = 400):
+def find_throw(sim, seed: int, strategy: str, tiers, taken: set, limit: int = 1500):
     """The first caught suite throw of ``seed`` (index not in ``taken``) whose plan uses ``strategy`` in
     one of ``tiers``; returns (index, SuiteThrow)."""
     for i in range(limit):

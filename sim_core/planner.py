@@ -131,8 +131,8 @@ def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: flo
               behind: float = 0.0):
     """Which points of ``path`` (n, 3) m the hand(s) of ``strategy`` can reach with the body moved by
     ``shift`` (3,) m, one arm reaching ``arm_reach`` m and a ball beside the body met up to ``behind`` m
-    behind the frontal plane: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m, comfortable
-    hand point (3,) m)."""
+    behind the frontal plane: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m,
+    comfortable hand point (3,) m)."""
     if strategy == "both":
         anchor, comfort, reach = BOTH_ANCHOR + shift, BOTH_CENTRE + shift, BOTH_REACH
     else:
