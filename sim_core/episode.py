@@ -77,6 +77,7 @@ class Episode:
     def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None, gains=None):
         self.throw, self.config, self.seed = throw, config, int(seed)
         gains = gains or load_gains()
+        self.phase_gains = phase_gains(gains)
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -195,14 +196,14 @@ class Episode:
                 full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
                 if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
                     self.enter(next_phase(self.phase), t)
-                command.com_gains = self.com_gains(self.phase)
-                kp, kd = self.hand_gains(self.phase)
+                command.com_gains = self.phase_gains[self.phase]["com"]
+                kp, kd = self.phase_gains[self.phase]["hand"]
                 for s in self.sides:
                     normal = self.plan.normals[s] if self.phase != "ready" else None
                     command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd, normal=normal)
             else:
-                command.com_gains = self.com_gains("catching")
-                kp, kd = self.hand_gains("catching")
+                command.com_gains = self.phase_gains["catching"]["com"]
+                kp, kd = self.phase_gains["catching"]["hand"]
                 pos, vel = self.give.target(t - self.contact_time)
                 offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
                 for s in self.sides:
@@ -234,18 +235,6 @@ class Episode:
             return FAILED_REWARD
         _, d_ball, d_com = self.arrived
         return 1000.0 - 200.0 * d_com**2 - 800.0 * d_ball**2
-
-    def hand_gains(self, phase: str) -> tuple[float, float]:
-        """Hand virtual-spring gains (kp N/m, kd N s/m) of ``phase``: Table 4.1 times the hand scale."""
-        gains = self.body.gains
-        scale = gains["phase_scale"]["hand_scale"]
-        return gains["phases"][phase]["hand_kp"] * scale, gains["phases"][phase]["hand_kd"] * scale
-
-    def com_gains(self, phase: str) -> tuple[float, float]:
-        """COM virtual-force gains (kp N/m, kd N s/m) of ``phase``: Table 4.1 times the COM scale."""
-        gains = self.body.gains
-        scale = gains["phase_scale"]["com_scale"]
-        return gains["phases"][phase]["com_kp"] * scale, gains["phases"][phase]["com_kd"] * scale
 
     def enter(self, phase: str, t: float) -> None:
         if phase != self.phase:
@@ -416,6 +405,15 @@ class Episode:
             interception_com=np.asarray(self.plan.interception_com, float), phases=phases,
             diagnostics=diagnostics, throw=self.throw.to_dict(), seed=self.seed,
             policy=self.schedule.name, version=__version__)
+
+
+def phase_gains(gains: dict) -> dict:
+    """{phase: {"hand": (kp N/m, kd N s/m), "com": (kp N/m, kd N s/m)}}: the virtual-force gains of each
+    phase, thesis Table 4.1 (``[phases.*]`` of gains.toml) times ``[phase_scale]`` hand_scale and com_scale."""
+    scale = gains["phase_scale"]
+    return {phase: {part: (g[f"{part}_kp"] * scale[f"{part}_scale"], g[f"{part}_kd"] * scale[f"{part}_scale"])
+                    for part in ("hand", "com")}
+            for phase, g in gains["phases"].items()}
 
 
 def _norm(v: np.ndarray) -> float:

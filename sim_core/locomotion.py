@@ -43,7 +43,7 @@ class Gait:
     slow, then turns on the spot),
     turn_walk (the share of the walking velocity toward the target kept while turning there),
     rest_com_kp N/m and rest_com_kd N s/m (the COM gains of double stance during a walk, which bring the
-    body to rest over its target; catches stand with the [stand] gains).
+    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]).
     """
 
     step_time: float = 0.4

@@ -95,7 +95,7 @@ def test_fast_controller_tick_matches_reference_functions(com_gains):
 def test_catching_phases_use_the_com_gains_of_table_4_1():
     episode = Episode(DEFAULT, CatchConfig(), seed=0)
     gains = episode.body.gains
-    ready, adapting = episode.com_gains("ready"), episode.com_gains("adapting")
+    ready, adapting = episode.phase_gains["ready"]["com"], episode.phase_gains["adapting"]["com"]
     assert ready[0] == pytest.approx(gains["stand"]["com_kp"], rel=0.01)    # waiting stands as firmly
     assert adapting == pytest.approx((gains["phases"]["adapting"]["com_kp"] * gains["phase_scale"]["com_scale"],
                                       gains["phases"]["adapting"]["com_kd"] * gains["phase_scale"]["com_scale"]))
