@@ -126,8 +126,15 @@ def _finite_or_zero(p) -> tuple:
 
 
 def plan_summary(plan) -> str:
-    """One line for the panel, e.g. "right hand, interception in 0.92 s"."""
+    """One line for the panel, e.g. "right hand, interception in 0.92 s" (", after a lunge" or ", after
+    walking 0.80 m" when the body moves first)."""
     if plan.declined:
         return f"Declined: {plan.reason}" if plan.reason else "Declined: the ball is out of reach"
     hands = "both hands" if plan.strategy == "both" else f"{plan.strategy} hand"
-    return f"{hands}, interception in {plan.interception_time:.2f} s"
+    move = ""
+    if plan.step is not None:
+        move = ", after a lunge"
+    elif plan.walk_to is not None:
+        from ..sim_core.planner import STANDING_COM
+        move = f", after walking {float(np.linalg.norm(plan.walk_to - STANDING_COM[:2])):.2f} m"
+    return f"{hands}, interception in {plan.interception_time:.2f} s{move}"

@@ -95,7 +95,7 @@ class Episode:
         mujoco.mj_forward(self.model, self.data)
         rng = np.random.default_rng(self.seed)
         self.reaction = float(rng.uniform(*REACTION))
-        self.plan: Plan = plan(throw, config)
+        self.plan: Plan = plan(throw, config, gains=gains)
         self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
         self.phase = "ready"
         self.phase_log = [["ready", 0.0]]
@@ -120,6 +120,7 @@ class Episode:
         self.ticks = 0
         self.inverse_limit = 1.0 / self.model.actuator_forcerange[:, 1]      # actuators are the hinges
         self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
+        self.planted, self.slips = {}, []   # stance-foot slip of each step taken (m)
 
     # ---- the loop ---------------------------------------------------------------------------------
 
@@ -185,6 +186,8 @@ class Episode:
         if self.plan.step is not None and t >= self.reaction:
             command.step_to = self.plan.step
             command.com = self.plan.interception_com
+        if self.plan.walk_to is not None and t >= self.reaction:
+            command.walk_to, command.hurry = self.plan.walk_to, True
         if self.sides and t >= self.reaction:
             if self.give is None:
                 t_ball = self.plan.interception_time - t
@@ -200,7 +203,8 @@ class Episode:
                 kp, kd = self.phase_gains[self.phase]["hand"]
                 for s in self.sides:
                     normal = self.plan.normals[s] if self.phase != "ready" else None
-                    command.hands[s] = HandTarget(hand_goal(self.phase, s, self.plan), kp=kp, kd=kd, normal=normal)
+                    goal = hand_goal(self.phase, s, self.plan, d.subtree_com[self.layout.pelvis])
+                    command.hands[s] = HandTarget(goal, kp=kp, kd=kd, normal=normal)
             else:
                 command.com_gains = self.phase_gains["catching"]["com"]
                 kp, kd = self.phase_gains["catching"]["hand"]
@@ -209,6 +213,7 @@ class Episode:
                 for s in self.sides:
                     command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
         self.body.step(d, command)
+        self.body.track_slip(d, self.planted, self.slips)
         self.measure()
         self.ticks += 1
         if self.fell_at is None and self.ticks % 2 == 0:       # every 16 ms
@@ -391,6 +396,8 @@ class Episode:
             "peak_hand_force": round(self.peak_hand_force, 3),
             "hand_travel": round(self.hand_travel, 4),
             "stopping_distance": None if give is None else round(give, 4),
+            "steps": len(self.slips),
+            "mean_stance_slip": round(float(np.mean(self.slips)), 5) if self.slips else 0.0,
             "reaction_time": round(self.reaction, 4),
             "reward": self.reward(),
             "sim_seconds": round(float(self.data.time), 4),

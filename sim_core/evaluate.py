@@ -28,6 +28,7 @@ def run_one(args: tuple) -> dict:
             "max_torque_fraction": r.diagnostics["max_torque_fraction"],
             "peak_hand_force": r.diagnostics["peak_hand_force"],
             "hand_travel": r.diagnostics["hand_travel"], "stopping_distance": r.diagnostics["stopping_distance"],
+            "steps": r.diagnostics["steps"], "mean_stance_slip": r.diagnostics["mean_stance_slip"],
             "sim_seconds": r.diagnostics["sim_seconds"], "wall_seconds": r.diagnostics["wall_seconds"]}
 
 
@@ -74,6 +75,8 @@ def summarise(episodes: list[dict]) -> dict:
     out["mean_reward"] = float(np.mean(rewards)) if rewards else None
     out["max_external_force"] = max((e["max_external_force"] for e in episodes), default=0.0)
     out["max_torque_fraction"] = max((e["max_torque_fraction"] for e in episodes), default=0.0)
+    stepped = [e["mean_stance_slip"] for e in episodes if e["steps"]]
+    out["mean_stance_slip"] = float(np.mean(stepped)) if stepped else 0.0     # m, over episodes that stepped
     caught = [e for e in episodes if e["outcome"] == "caught"]
     if caught:
         out["median_peak_hand_force"] = float(np.median([e["peak_hand_force"] for e in caught]))

@@ -23,6 +23,7 @@ import numpy as np
 
 from .config import CatchConfig
 from .result import PHASES
+from .skills import load_gains
 from .throws import ThrowSpec
 
 SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
@@ -44,6 +45,8 @@ STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing po
 LUNGE_SHIFTS = (0.12, 0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for, tried smallest first
 LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
+WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
+WALK_DEPTH = np.arange(-0.6, 0.61, 0.1)     # m, with these forward (-) or backward (+) parts
 
 
 @dataclass(frozen=True)
@@ -51,7 +54,8 @@ class Plan:
     """The plan of one catch. strategy "left" | "right" | "both"; interception_point (3,) m (ball centre
     at interception); interception_time s after release; interception_com (3,) m; hands: side -> palm
     target (3,) m at interception; normals: side -> the way that palm faces (3,); step: (side, (2,) m)
-    a lunge step to take first, or None; declined and reason."""
+    a lunge step to take first, or None; walk_to: (2,) m the standing point the COM walks to first, or
+    None; declined and reason."""
 
     strategy: str
     interception_point: np.ndarray
@@ -62,6 +66,7 @@ class Plan:
     reason: str = ""
     normals: dict | None = None
     step: tuple | None = None
+    walk_to: np.ndarray | None = None
 
 
 def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
@@ -80,11 +85,11 @@ def sides_of(strategy: str) -> tuple[str, ...]:
 
 
 def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float = 1.0,
-         beta: float = 0.05) -> Plan:
+         beta: float = 0.05, gains: dict | None = None) -> Plan:
     """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring). If no
-    point of the path can be reached standing, a lunge (one side step, then leaning over the wide
-    stance) moves the shoulders sideways by up to the largest of LUNGE_SHIFTS, when there is time; the
-    last resort adds a full lean of the waist to the largest lunge (LEAN_REACH, LEAN_BEHIND)."""
+    point of the path can be reached standing, the body moves first (``body_moves``): a lunge (one side
+    step, then leaning over the wide stance), or a hurried walk to a standing point. ``gains`` replaces
+    rigs/catcher/gains.toml, whose [plan] says how soon such a walk gets there."""
     strategy = choose_strategy(throw, config.strategy)
     t_plane = throw.time_at_plane(0.0)
     t_end = min(t_plane + 0.15, config.max_time) if math.isfinite(t_plane) else config.max_time
@@ -95,21 +100,18 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         return Plan(strategy, throw.position(t_end), float(t_end), STANDING_COM.copy(), {}, True, reason)
     x_pass = float(throw.position(t_plane if math.isfinite(t_plane) else 1.0)[0])
     lateral = np.array([1.0 if x_pass > 0 else -1.0, 0.0, 0.0])
-    shifts = [0.0] + ([] if strategy == "both" else list(LUNGE_SHIFTS))
-    moves = [(shift, REACH, 0.0) for shift in shifts]
-    if len(shifts) > 1:
-        moves.append((shifts[-1], LEAN_REACH, LEAN_BEHIND))
-    for shift, arm_reach, behind in moves:
-        ok, checks, dist, comfort = reachable(path, strategy, shift * lateral, arm_reach, behind)
-        if shift > 0:
-            ok &= times >= LUNGE_READY
+    moves = body_moves(strategy, lateral, **(gains or load_gains())["plan"])
+    for kind, shift, arm_reach, behind, ready in moves:
+        ok, checks, dist, comfort = reachable(path, strategy, shift, arm_reach, behind)
+        ok &= times >= ready
         if ok.any():
             break
     else:
         ok, checks, dist, _ = reachable(path, strategy, np.zeros(3))
         i = int(np.argmin(dist))
         why = [name for name, passed in checks.items() if not passed[i]]
-        how = "standing" if len(shifts) == 1 else f"standing or with a {max(shifts):.2f} m lunge and a lean"
+        how = ("standing" if len(moves) == 1 else
+               f"standing, with a {max(LUNGE_SHIFTS):.2f} m lunge and a lean, or walking there in time")
         reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), {how}: where it "
                   f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
         return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
@@ -117,14 +119,36 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     energy[~ok] = np.inf
     i = int(np.argmin(energy))
     point = path[i]
-    step = None
-    if shift > 0:
+    step = walk_to = None
+    if kind == "lunge":
         side = sides_of(strategy)[0]
         foot = np.array([0.09 if side == "L" else -0.09, -0.04])
-        step = (side, foot + LUNGE_FOOT_RATIO * shift * lateral[:2])
-    return Plan(strategy, point, float(times[i]), STANDING_COM + shift * lateral,
+        step = (side, foot + LUNGE_FOOT_RATIO * shift[:2])
+    elif kind == "walk":
+        walk_to = STANDING_COM[:2] + shift[:2]
+    return Plan(strategy, point, float(times[i]), STANDING_COM + shift,
                 palm_targets(strategy, point, throw, times[i]), normals=palm_normals(strategy, throw, times[i]),
-                step=step)
+                step=step, walk_to=walk_to)
+
+
+def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed: float) -> list[tuple]:
+    """The ways the body may move to reach a ball, in the order they are tried: (kind "stand" | "lunge" |
+    "walk", body shift (3,) m, arm reach m, how far behind the frontal plane a ball beside the body may be
+    met m, earliest time s after release the hand can meet the ball there). ``lateral`` (3,) the unit
+    vector toward the side the ball passes. Two hands only stand; one hand lunges (one wide side step,
+    the smallest shift first, then the widest with a full lean), then walks to a standing point
+    (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
+    plus the distance over ``walk_speed`` m/s at the earliest."""
+    zero = np.zeros(3)
+    moves = [("stand", zero, REACH, 0.0, 0.0)]
+    if strategy == "both":
+        return moves
+    moves += [("lunge", shift * lateral, REACH, 0.0, LUNGE_READY) for shift in LUNGE_SHIFTS]
+    moves.append(("lunge", LUNGE_SHIFTS[-1] * lateral, LEAN_REACH, LEAN_BEHIND, LUNGE_READY))
+    walks = [np.array([x * lateral[0], y, 0.0]) for x in WALK_LATERAL for y in WALK_DEPTH]
+    walks.sort(key=lambda d: float(np.hypot(d[0], d[1])))
+    moves += [("walk", d, REACH, 0.0, walk_start + float(np.hypot(d[0], d[1])) / walk_speed) for d in walks]
+    return moves
 
 
 def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: float = REACH,
@@ -140,7 +164,8 @@ def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: flo
         anchor, comfort, reach = SHOULDER[side] + shift, SHOULDER[side] + COMFORT + shift, arm_reach
     dist = np.linalg.norm(path - anchor, axis=1)
     beside_or_above = (np.abs(path[:, 0] - shift[0]) > 0.3) | (path[:, 2] > 1.75)
-    in_front = (path[:, 1] <= FRONT) | (beside_or_above & (path[:, 1] <= behind))
+    y = path[:, 1] - shift[1]
+    in_front = (y <= FRONT) | (beside_or_above & (y <= behind))
     checks = {
         "beyond the arm's reach": dist <= reach,
         "too close to the chest": dist >= NEAREST,
@@ -210,14 +235,18 @@ def next_phase(phase: str) -> str:
     return PHASES[min(i + 1, PHASES.index("adapting"))]
 
 
-def hand_goal(phase: str, side: str, plan_: Plan) -> np.ndarray:
+def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None) -> np.ndarray:
     """Palm target (3,) m of ``side`` in ``phase`` before contact: the ready pose in front of the chest,
-    then part way (reaching) and all the way (adapting) to the interception palm target."""
+    then part way (reaching) and all the way (adapting) to the interception palm target. A walking catch
+    carries the ready pose along with the body: ``com`` (3,) m is where its COM is now."""
     final = plan_.hands[side]
+    ready = READY_HAND[side]
+    if plan_.walk_to is not None and com is not None:
+        ready = ready + np.array([com[0] - STANDING_COM[0], com[1] - STANDING_COM[1], 0.0])
     if phase == "ready":
-        return READY_HAND[side]
+        return ready
     if phase == "reaching":
-        return READY_HAND[side] + 0.75 * (final - READY_HAND[side])
+        return ready + 0.75 * (final - ready)
     return final
 
 

@@ -61,7 +61,8 @@ class Command:
     heading: rad, the facing to end with (0 faces -Y; None keeps the present one).
     step_to: (side, (2,) m): one step of that foot to that point, then stand (a lunge to reach farther);
     taken once per WholeBody. com_gains: (kp N/m, kd N s/m) of the standing COM force (None: the [stand]
-    gains), the catching phases' own.
+    gains), the catching phases' own. hurry: walk with the hurried gait (gains.toml [hurry] over [walk]),
+    as a catcher does on its way to the ball.
     """
 
     com: np.ndarray | None = None
@@ -70,6 +71,7 @@ class Command:
     heading: float | None = None
     step_to: tuple | None = None
     com_gains: tuple | None = None
+    hurry: bool = False
 
 
 class WholeBody:
@@ -90,7 +92,9 @@ class WholeBody:
         self._vel6 = np.zeros(6)
         self.arm_free = {s: np.array([layout.index(f"shoulder.{s}_x"), layout.index(f"shoulder.{s}_y"),
                                       layout.index(f"elbow.{s}_x")]) for s in SIDES}
-        self.gait = Gait(**self.gains.get("walk", {}))
+        walk = self.gains.get("walk", {})
+        self.gaits = {False: Gait(**walk), True: Gait(**{**walk, **self.gains.get("hurry", {})})}
+        self.gait = self.gaits[False]
         self.stepper = Stepper(layout, self.gait)
         self.target_yaw = None
         self.turn_phase = False            # a walk with a heading has reached its target and turns there
@@ -288,6 +292,24 @@ class WholeBody:
         x, y = float(point[0]), float(point[1])
         return x0 - margin <= x <= x1 + margin and y0 - margin <= y <= y1 + margin
 
+    def track_slip(self, data: mujoco.MjData, planted: dict, slips: list) -> None:
+        """During single stance, how far the stance foot's sole moves from where it first touched the
+        floor: appends one entry (m) to ``slips`` per step and keeps its largest value; ``planted`` is the
+        caller's scratch dict, empty at the start."""
+        state = self.stepper.state
+        if state not in SIDES or not self.foot_down(data, state):
+            if state not in SIDES:
+                planted.clear()
+            return
+        foot = data.geom_xpos[self.layout.foot_geom[state]][:2].copy()
+        key = (state, self.stepper.steps)
+        if key not in planted:
+            planted.clear()
+            planted[key] = foot
+            slips.append(0.0)
+        moved = foot - planted[key]
+        slips[-1] = max(slips[-1], math.sqrt(moved @ moved))         # = np.linalg.norm(moved)
+
     def foot_down(self, data: mujoco.MjData, side: str) -> bool:
         """Whether the foot of ``side`` touches the floor."""
         if data.ncon == 0:
@@ -421,6 +443,7 @@ class WholeBody:
         over the legs, hips and arms (tests check this), batched into a few matrix products.
         """
         kin = self.kin.update(data)
+        self.gait = self.stepper.gait = self.gaits[command.hurry]
         self._box, self._yaw = self.feet_box(data), self.yaw(data)      # read once per tick
         try:
             tau = ctl.anti_gravity(kin)

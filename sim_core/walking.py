@@ -16,18 +16,21 @@ import numpy as np
 
 from . import __version__
 from .episode import CONTROL_EVERY, FALL_PELVIS_HEIGHT, park_ball, standing_state
-from .model import BODY_NAMES, SIDES, BallSpec, Layout, load_model, rest_frames
+from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .result import EpisodeResult
 from .skills import Command, WholeBody, load_gains
 
 ARRIVED = 0.10     # m, within this of the target and standing still counts as arrived
+NEAR = 0.12        # m, a hurried walk this near its target is where a catcher can reach from
 WALK_TIME = 20.0   # s, a walk not at rest on its target by then has not arrived
 
 
 def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_TIME, fps: float = 30.0,
-            gains: dict | None = None, push=None) -> EpisodeResult:
+            gains: dict | None = None, push=None, hurry: bool = False) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
-    ``target`` None: stand where the settled pose stands, for ``max_time`` s.
+    ``target`` None: stand where the settled pose stands, for ``max_time`` s. ``hurry``: with the hurried
+    gait of a catcher (gains.toml [hurry]); the diagnostics then also say when the COM first came within
+    NEAR m of the target (time_near s) and how far from it it strayed after that (overshoot m).
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
@@ -50,11 +53,12 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
     body.standing_com_height = height
     mujoco.mj_forward(model, data)
     heading = None if heading_deg is None else math.radians(heading_deg)
-    command = Command(walk_to=None if standing else target, heading=heading)
+    command = Command(walk_to=None if standing else target, heading=heading, hurry=hurry)
     torso = L.model_body("torso")
     frames, slips, external, torque = [], [], 0.0, 0.0
     planted = {}
     arrived_at, fell = None, ""
+    near_at, overshoot = None, 0.0
     wall = time.perf_counter()
     n_steps = int(max_time / model.opt.timestep)
     every = max(1, int(round(1.0 / (fps * model.opt.timestep))))
@@ -78,11 +82,16 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
             body.step(data, command)
             external = max(external, _external(data, L, torso if push is not None else None))
             torque = max(torque, float((np.abs(data.actuator_force[L.act_rows]) / L.torque_limit).max()))
-            _track_slip(body, data, L, planted, slips)
+            body.track_slip(data, planted, slips)
             if data.xpos[L.pelvis, 2] < FALL_PELVIS_HEIGHT:
                 fell = "the pelvis dropped below 0.6 m"
             cx, cy = data.subtree_com[L.pelvis, :2].tolist()
-            close = math.hypot(cx - target[0], cy - target[1]) < ARRIVED
+            off = math.hypot(cx - target[0], cy - target[1])
+            close = off < ARRIVED
+            if near_at is None and off < NEAR:
+                near_at = float(data.time)
+            if near_at is not None:
+                overshoot = max(overshoot, off)
             still = body.stepper.state == "double" and math.hypot(*data.subtree_linvel[L.pelvis, :2].tolist()) < 0.05
             if arrived_at is None and close and still:
                 arrived_at = float(data.time)
@@ -103,6 +112,7 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
         "time_to_arrive": arrived_at, "mean_stance_slip": round(float(np.mean(slips)) if slips else 0.0, 5),
         "steps": body.stepper.steps, "max_external_force": external, "max_torque_fraction": round(torque, 4),
         "push_force": None if push is None else float(np.linalg.norm(push[0])),
+        "time_near": near_at, "overshoot": round(overshoot, 4),
         "sim_seconds": round(float(data.time), 4), "wall_seconds": round(time.perf_counter() - wall, 4),
     }
     outcome = "fell" if fell else "stood" if standing else "arrived" if arrived_at is not None else "not arrived"
@@ -122,23 +132,6 @@ def _external(data, L, pushed_body) -> float:
     if pushed_body is not None:
         xfrc[list(L.bodies).index(pushed_body)] = 0.0
     return max(float(np.abs(xfrc).max()), float(np.abs(data.qfrc_applied).max()))
-
-
-def _track_slip(body, data, L, planted: dict, slips: list) -> None:
-    """During single stance, how far the stance foot's sole moves from where it first touched the floor (m)."""
-    state = body.stepper.state
-    if state not in SIDES or not body.foot_down(data, state):
-        if state not in SIDES:
-            planted.clear()
-        return
-    foot = data.geom_xpos[L.foot_geom[state]][:2].copy()
-    key = (state, body.stepper.steps)
-    if key not in planted:
-        planted.clear()
-        planted[key] = foot
-        slips.append(0.0)
-    moved = foot - planted[key]
-    slips[-1] = max(slips[-1], math.sqrt(moved @ moved))         # = np.linalg.norm(moved)
 
 
 def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float = 2.5,
@@ -171,6 +164,27 @@ def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: b
             "max_external_force": max(r["max_external_force"] for r in rows),
             "max_torque_fraction": max(r["max_torque_fraction"] for r in rows),
             "episodes": rows}
+
+
+def catch_walk_targets(rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """``n`` standing points (2,) m of the kind a walk-tier catch walks to: 0.4-1.2 m to either side and
+    up to 0.5 m forward or back of the standing COM."""
+    side = rng.choice([-1.0, 1.0], n)
+    return [np.array([s * rng.uniform(0.4, 1.2), -0.09 + rng.uniform(-0.5, 0.5)]) for s in side]
+
+
+def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float = 3.0) -> dict:
+    """Hurried walks to ``n`` catch standing points (``catch_walk_targets``): how many come NEAR their
+    target, how soon (s) and how far they stray after (m), and the falls."""
+    rng = np.random.default_rng(seed)
+    rows = [walk_to(t, max_time=max_time, gains=gains, hurry=True).diagnostics for t in catch_walk_targets(rng, n)]
+    near = [r["time_near"] for r in rows if r["time_near"] is not None]
+    return {"n": n, "seed": seed, "near_rate": len(near) / n,
+            "fall_rate": float(np.mean([r["fell"] for r in rows])),
+            "mean_time_near": float(np.mean(near)) if near else None,
+            "mean_overshoot": float(np.mean([r["overshoot"] for r in rows])),
+            "mean_stance_slip": float(np.mean([r["mean_stance_slip"] for r in rows])),
+            "max_external_force": max(r["max_external_force"] for r in rows), "episodes": rows}
 
 
 def push_survey(forces=range(50, 501, 25), duration: float = 0.2, gains: dict | None = None) -> dict:

@@ -20,7 +20,7 @@ from sim_core.evaluate import evaluate
 from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
 from sim_core.planner import choose_strategy, plan
 from sim_core.result import EpisodeResult
-from sim_core.skills import Command, HandTarget, WholeBody
+from sim_core.skills import Command, HandTarget, WholeBody, load_gains
 from sim_core.throws import ThrowError, ThrowSpec, standard_suite
 
 DEFAULT = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
@@ -211,7 +211,33 @@ def test_a_far_ball_is_planned_with_the_widest_lunge_and_a_lean(monkeypatch):
     assert p.interception_com[0] == pytest.approx(max(planner.LUNGE_SHIFTS) + planner.STANDING_COM[0])
     assert p.step[0] == "L" and p.step[1][0] > 0.7                  # the left foot steps out wide
     monkeypatch.setattr(planner, "LEAN_REACH", planner.REACH)      # without the lean it is out of reach
+    monkeypatch.setattr(planner, "WALK_LATERAL", np.array([]))     # (and without walking there)
     assert plan(far, CatchConfig()).declined
+
+
+def test_a_ball_out_of_lunging_reach_is_planned_as_a_walk_when_there_is_time():
+    from sim_core import planner
+    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.8, -0.2, 1.4], 1.6)     # 1.8 m to the left
+    p = plan(far, CatchConfig())
+    assert not p.declined and p.strategy == "left" and p.step is None
+    assert 0.3 <= p.walk_to[0] <= 1.5 and p.interception_com[:2] == pytest.approx(p.walk_to)
+    walk = float(np.hypot(*(p.walk_to - planner.STANDING_COM[:2])))
+    timing = load_gains()["plan"]
+    assert p.interception_time >= timing["walk_start"] + walk / timing["walk_speed"] - 1e-9
+    soon = ThrowSpec.aimed([0.5, -6, 1.6], [1.8, -0.2, 1.4], 0.8)    # the same place, too soon to walk there
+    p = plan(soon, CatchConfig())
+    assert p.declined and "walking" in p.reason
+
+
+def test_a_walking_catch_moves_the_body_by_its_feet_alone():
+    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.8, -0.2, 1.4], 1.6)     # the planner walks for this one
+    r = simulate(far, seed=0)
+    assert r.outcome == "caught", r.reason
+    d = r.diagnostics
+    assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0
+    assert d["steps"] >= 2 and d["mean_stance_slip"] < 0.03       # m
+    pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
+    assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
 
 
 def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():

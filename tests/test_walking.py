@@ -87,3 +87,12 @@ def test_a_walk_shares_the_weight_by_the_capture_point():
     left_by_capture, _ = body.weight_shares(data, body.capture_point())
     assert body.capture_point()[0] > float(body.kin.com[0]) + 0.05
     assert left_by_capture > left_by_com + 0.2
+
+
+def test_a_hurried_walk_gets_to_a_catch_standing_point_sooner_than_a_walk():
+    target = np.array([0.9, -0.3])            # where a walk-tier catch may stand: 0.9 m to the left
+    hurried = walk_to(target, max_time=3.0, hurry=True).diagnostics
+    plain = walk_to(target, max_time=3.0).diagnostics
+    assert not hurried["fell"] and hurried["max_external_force"] == 0.0
+    assert hurried["time_near"] is not None and hurried["time_near"] < 1.8     # s, within 12 cm
+    assert plain["time_near"] is None or hurried["time_near"] < plain["time_near"] - 0.3

@@ -11,7 +11,12 @@ time to arrive breaking ties. Seeds 1000 and up are for tuning; tests and docs u
     .venv/bin/python tools/tune.py --objective walk --param walk.step_time=0.3:0.5 ... --n 8 --seed 1000
     .venv/bin/python tools/tune.py --objective heading --param walk.turn_per_step=0.15:0.5 ... --n 12 --seed 1000
 
-(``heading``: walks to random targets that also end facing a random heading within +-90 deg.)
+    .venv/bin/python tools/tune.py --objective hurry --param hurry.speed=0.7:1.6 ... --n 12 --seed 1000
+
+(``heading``: walks to random targets that also end facing a random heading within +-90 deg; ``hurry``:
+the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the share that comes near,
+minus twice the falls, twice the mean distance (m) they run past it beyond 15 cm, five times the mean
+stance slip (m) beyond 1 cm and half the mean time (s) to come near.)
 
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
@@ -33,12 +38,13 @@ sys.path.insert(0, str(ROOT))
 
 from sim_core.config import CatchConfig  # noqa: E402
 from sim_core.evaluate import evaluate  # noqa: E402
-from sim_core.walking import evaluate_walks  # noqa: E402
+from sim_core.walking import evaluate_hurry, evaluate_walks  # noqa: E402
 from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
 from sim_core.throws import TIERS  # noqa: E402
 
 
 SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the issue's limit)
+OVERSHOOT_ALLOWED = 0.15  # m, mean distance a hurried walk may stray from its target after coming near it
 
 
 def parse_param(text: str) -> tuple[str, str, float, float]:
@@ -70,6 +76,12 @@ def with_values(gains: dict, values: dict) -> dict:
 
 def score(summary: dict) -> tuple[float, float]:
     """Higher is better: (success minus twice the falls, a tie-breaker)."""
+    if "near_rate" in summary:         # hurried walks: near the target, soon, without running past it
+        past = max(summary["mean_overshoot"] - OVERSHOOT_ALLOWED, 0.0)
+        slip = max(summary["mean_stance_slip"] - 0.01, 0.0)
+        time_near = summary["mean_time_near"] or 10.0
+        return (summary["near_rate"] - 2.0 * summary["fall_rate"] - 2.0 * past - 5.0 * slip - 0.5 * time_near,
+                -time_near)
     if "success_rate" in summary:      # walks: the sooner at rest on the target the better
         slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # the issue asks for under 1 cm
         return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
@@ -78,6 +90,8 @@ def score(summary: dict) -> tuple[float, float]:
 
 
 def run_trial(objective: str, a, tiers, gains: dict) -> dict:
+    if objective == "hurry":
+        return evaluate_hurry(a.n, a.seed, gains=gains)
     if objective in ("walk", "heading"):
         return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading")
     # the fixed schedule: the gains and thresholds it tunes are the baseline the learned policy is measured against
@@ -104,9 +118,10 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--objective", choices=("catch", "walk", "heading"), default="catch",
+    p.add_argument("--objective", choices=("catch", "walk", "heading", "hurry"), default="catch",
                    help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away; "
-                        "heading: the same walks ending at a random heading too")
+                        "heading: the same walks ending at a random heading too; hurry: hurried walks "
+                        "to a catch's standing point 0.4-1.2 m aside")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
@@ -126,7 +141,7 @@ def main(argv=None) -> int:
         summary = run_trial(a.objective, a, tiers, with_values(base, values))
         sc = score(summary)
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
-        rate = summary.get("catch_rate", summary.get("success_rate"))
+        rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
         print(f"trial {i:3d} {'(current)' if i == 0 else '':9} success {rate:.3f} fall {summary['fall_rate']:.3f} "
               f"tie {sc[1]:9.3f}  {label}", file=sys.stderr, flush=True)
         if best is None or sc > best[0]:

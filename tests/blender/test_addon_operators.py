@@ -284,6 +284,16 @@ def test_preview_draws_path_and_interception(context, catcher):
     assert s.plan_strategy == "left"
 
 
+def test_preview_of_a_far_throw_shows_the_walk_to_the_standing_point(context, catcher):
+    import bpy
+
+    s = context.scene.catch_motion
+    s.target.location, s.flight_time = (1.8, -0.2, 1.4), 1.6        # 1.8 m to the catcher's left
+    assert bpy.ops.catch_motion.preview_throw() == {'FINISHED'}
+    assert s.plan_strategy == "left" and "after walking" in s.plan_text
+    assert bpy.data.objects["Catch Preview COM"].location.x > 0.3    # the red disc where the body stands
+
+
 # ---- generate -------------------------------------------------------------------------------------
 
 def test_generate_keys_every_bone_every_frame(generated):
