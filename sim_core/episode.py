@@ -21,7 +21,7 @@ from . import __version__
 from .config import CatchConfig
 from .controllers import cross3
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
-from .planner import FixedSchedule, Give, Plan, hand_goal, next_phase, plan, sides_of
+from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, sides_of
 from .policy import policy_schedule
 from .result import PHASES, EpisodeResult
 from .skills import Command, HandTarget, WholeBody, load_gains
@@ -78,6 +78,7 @@ class Episode:
         self.throw, self.config, self.seed = throw, config, int(seed)
         gains = gains or load_gains()
         self.phase_gains = phase_gains(gains)
+        self.catch = gains["catch"]
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -101,6 +102,7 @@ class Episode:
         self.phase_log = [["ready", 0.0]]
         self.contact_time = None
         self.grasped = {}                 # side -> True while welded
+        self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.give = None
         self.fell_at = None
         self.fall_reason = ""
@@ -197,14 +199,20 @@ class Episode:
                 if self.passed_at is None and self.ball_passed(t, d_ball):
                     self.passed_at = t
                 full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
-                if self.phase != "adapting" and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
+                if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com,
+                                                                                 **full):
                     self.enter(next_phase(self.phase), t)
+                if self.phase == "adapting" and self.almost_touching():
+                    self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
+                                           self.catch["meet_fraction"])
+                    self.enter("catching", t)
+                shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
                 command.com_gains = self.phase_gains[self.phase]["com"]
                 kp, kd = self.phase_gains[self.phase]["hand"]
                 for s in self.sides:
                     normal = self.plan.normals[s] if self.phase != "ready" else None
                     goal = hand_goal(self.phase, s, self.plan, d.subtree_com[self.layout.pelvis])
-                    command.hands[s] = HandTarget(goal, kp=kp, kd=kd, normal=normal)
+                    command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
             else:
                 command.com_gains = self.phase_gains["catching"]["com"]
                 kp, kd = self.phase_gains["catching"]["hand"]
@@ -220,6 +228,15 @@ class Episode:
             reason = self.fall_check()
             if reason:
                 self.fell_at, self.fall_reason = t, reason
+
+    def almost_touching(self) -> bool:
+        """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its
+        present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
+        d, L = self.data, self.layout
+        vel = self.ball_velocity()
+        speed = _norm(vel)
+        gap = (d.site_xpos[L.palm[self.sides[0]]] - d.qpos[L.ball_qpos:L.ball_qpos + 3]) @ vel / max(speed, 1e-9)
+        return 0.0 <= gap - self.throw.ball.radius <= self.catch["meet_lead"] * speed
 
     def distances(self) -> tuple[float, float, float]:
         """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets
@@ -300,7 +317,8 @@ class Episode:
             self.note_arrival_at_contact(t)
             self.enter("catching", t)
             palm = d.site_xpos[L.palm[side]]
-            self.give = Give.at_contact(palm, self.ball_velocity(), self.throw.ball.mass, self.config.f_max)
+            self.give = Give.at_contact(palm, self.ball_velocity(), self.throw.ball.mass, self.config.f_max,
+                                        self.body_velocity(L.hand[side], palm) if self.meet else None)
 
     def note_arrival_at_contact(self, t: float) -> None:
         """A catching palm that meets the ball at the interception point has arrived, wherever its target
@@ -394,6 +412,7 @@ class Episode:
             "max_external_force": self.max_external,
             "max_torque_fraction": round(self.max_torque_fraction, 4),
             "peak_hand_force": round(self.peak_hand_force, 3),
+            "f_max": self.config.f_max,
             "hand_travel": round(self.hand_travel, 4),
             "stopping_distance": None if give is None else round(give, 4),
             "steps": len(self.slips),

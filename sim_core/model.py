@@ -29,6 +29,11 @@ BODY_NAMES = (
     "thigh.R", "shin.R", "foot.R",
 )
 SIDES = ("L", "R")
+# The ball's stop in the hand is soft: contacts of the ball (a felt-covered rubber shell) and the grasp weld
+# (a padded, cupped palm) have these time constants, s (MuJoCo solref; the character's own contacts 0.02).
+# The ball sinks 1-3 cm into the hand as it stops.
+BALL_TIMECONST = 0.04
+GRASP_TIMECONST = 0.03
 
 
 @dataclass(frozen=True)
@@ -77,12 +82,12 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     body = ET.SubElement(world, "body", name="ball", pos="0 -5 1.5")
     ET.SubElement(body, "freejoint", name="ball")
     ET.SubElement(body, "geom", name="ball", type="sphere", size=f"{ball.radius}", mass=f"{ball.mass}",
-                  contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001",
+                  contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001", solref=f"{BALL_TIMECONST} 1",
                   rgba="0.85 0.9 0.2 1")
     equality = ET.SubElement(root, "equality")
     for side in SIDES:
         ET.SubElement(equality, "weld", name=f"grasp.{side}", body1=f"hand.{side}", body2="ball",
-                      active="false", solref="0.01 1")
+                      active="false", solref=f"{GRASP_TIMECONST} 1")
     return ET.tostring(root, encoding="unicode")
 
 

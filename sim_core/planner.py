@@ -251,11 +251,41 @@ def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None)
 
 
 @dataclass
+class Meet:
+    """The start of the catching phase, when the ball is almost touching the hand (thesis 4.2.1): from
+    ``start`` s the palms move along the ball's direction ``u`` (3,), speeding up uniformly to ``speed``
+    m/s over ``lead`` s, so the ball meets a hand already moving with it (a hand at rest would stop it
+    within the palm's padding, tens of newtons). If the ball has not touched by 2 ``lead`` s they stop.
+    """
+
+    start: float
+    u: np.ndarray
+    speed: float
+    lead: float
+
+    @classmethod
+    def begin(cls, t: float, ball_vel: np.ndarray, lead: float, fraction: float) -> "Meet":
+        """A meet starting at ``t`` s for a ball moving at ``ball_vel`` (3,) m/s; the palms reach
+        ``fraction`` of its speed."""
+        speed = float(np.linalg.norm(ball_vel))
+        return cls(t, ball_vel / max(speed, 1e-9), fraction * speed, lead)
+
+    def offset(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Palm displacement (3,) m from its interception target, and velocity (3,) m/s, at ``t`` s."""
+        dt = min(t - self.start, 2.0 * self.lead)
+        ramp = min(dt, self.lead)
+        s = 0.5 * self.speed * ramp**2 / self.lead + self.speed * (dt - ramp)
+        v = 0.0 if dt >= 2.0 * self.lead else self.speed * ramp / self.lead
+        return s * self.u, v * self.u
+
+
+@dataclass
 class Give:
     """The catching phase's give (thesis Eqs. 4.1-4.2): after contact the palm travels with the ball along
-    its incoming direction ``u`` (3,) over d_s = m v^2 / (2 F_max) m, decelerating uniformly, then holds.
+    its incoming direction ``u`` (3,) over d_s = m v^2 / (2 F_max) m (v the ball's speed at contact),
+    slowing uniformly from its speed at contact, then holds.
 
-    start (3,) m palm at contact; speed v m/s of the ball at contact; distance d_s m.
+    start (3,) m palm at contact; speed m/s of the palm along ``u`` at contact; distance d_s m.
     """
 
     start: np.ndarray
@@ -264,18 +294,23 @@ class Give:
     distance: float
 
     @classmethod
-    def at_contact(cls, palm: np.ndarray, ball_vel: np.ndarray, mass: float, f_max: float) -> "Give":
+    def at_contact(cls, palm: np.ndarray, ball_vel: np.ndarray, mass: float, f_max: float,
+                   palm_vel: np.ndarray | None = None) -> "Give":
+        """The give of a palm at ``palm`` (3,) m that a ball of ``mass`` kg moving at ``ball_vel`` (3,) m/s
+        has just touched; ``f_max`` N. The palm starts at its own speed along the ball's direction
+        (``palm_vel`` (3,) m/s, after a meet), at least a quarter of the ball's; without ``palm_vel``
+        at the ball's."""
         speed = float(np.linalg.norm(ball_vel))
         u = ball_vel / speed if speed > 1e-6 else np.zeros(3)
-        return cls(palm.copy(), u, speed, mass * speed**2 / (2.0 * f_max))
+        start = speed if palm_vel is None else max(float(palm_vel @ u), 0.25 * speed)
+        return cls(palm.copy(), u, start, mass * speed**2 / (2.0 * f_max))
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Palm position (3,) m and velocity (3,) m/s ``t`` s after contact."""
         if self.speed <= 1e-6 or self.distance <= 0:
             return self.start, np.zeros(3)
         decel = self.speed**2 / (2.0 * self.distance)
-        t_stop = self.speed / decel
-        tc = min(t, t_stop)
+        tc = min(t, self.speed / decel)
         s = self.speed * tc - 0.5 * decel * tc**2
         v = self.speed - decel * tc
         return self.start + s * self.u, v * self.u

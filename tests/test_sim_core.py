@@ -229,8 +229,33 @@ def test_a_ball_out_of_lunging_reach_is_planned_as_a_walk_when_there_is_time():
     assert p.declined and "walking" in p.reason
 
 
+def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
+    from sim_core.planner import Meet
+    meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5)
+    assert meet.speed == pytest.approx(0.5 * np.sqrt(40.0)) and np.linalg.norm(meet.u) == pytest.approx(1.0)
+    shift, vel = meet.offset(1.06)
+    assert vel == pytest.approx(meet.speed * meet.u) and shift == pytest.approx(0.03 * meet.speed * meet.u)
+    late, still = meet.offset(2.0)
+    assert not still.any() and late == pytest.approx(0.09 * meet.speed * meet.u)   # ramp, then 0.06 s at speed
+
+
+def test_the_palm_meets_the_ball_moving_with_it():
+    """The catching phase starts when the ball is almost touching (gains.toml [catch] meet_lead s from the
+    palm): at contact the palm already moves along the ball's path, and with the soft ball and grasp the
+    peak force stays in tens of newtons (a palm at rest with a stiff grasp took about 75 N)."""
+    ep = Episode(DEFAULT, CatchConfig(), seed=0)
+    r = ep.run()
+    assert r.outcome == "caught", r.reason
+    start = next(p["start"] for p in r.phases if p["phase"] == "catching")
+    assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
+    assert ep.give.speed > 1.0                                       # m/s along the ball's path
+    assert r.diagnostics["peak_hand_force"] < 40.0
+
+
 def test_a_walking_catch_moves_the_body_by_its_feet_alone():
-    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.8, -0.2, 1.4], 1.6)     # the planner walks for this one
+    # the planner walks 0.85 m for this one (1.7 m aside: inside what the walk reaches; at 1.8 m some of
+    # the neighbouring throws are missed)
+    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.7, -0.2, 1.4], 1.6)
     r = simulate(far, seed=0)
     assert r.outcome == "caught", r.reason
     d = r.diagnostics

@@ -12,11 +12,14 @@ time to arrive breaking ties. Seeds 1000 and up are for tuning; tests and docs u
     .venv/bin/python tools/tune.py --objective heading --param walk.turn_per_step=0.15:0.5 ... --n 12 --seed 1000
 
     .venv/bin/python tools/tune.py --objective hurry --param hurry.speed=0.7:1.6 ... --n 12 --seed 1000
+    .venv/bin/python tools/tune.py --objective contact --param catch.meet_lead=0.03:0.15 ... --n 40 --seed 1000
 
 (``heading``: walks to random targets that also end facing a random heading within +-90 deg; ``hurry``:
 the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the share that comes near,
 minus twice the falls, twice the mean distance (m) they run past it beyond 15 cm, five times the mean
-stance slip (m) beyond 1 cm and half the mean time (s) to come near.)
+stance slip (m) beyond 1 cm and half the mean time (s) to come near; ``contact``: suite catches scored
+like ``catch`` minus 0.005 per newton of the median peak hand-ball force, so 1 % more catches is worth
+2 N more force.)
 
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
@@ -74,7 +77,7 @@ def with_values(gains: dict, values: dict) -> dict:
     return out
 
 
-def score(summary: dict) -> tuple[float, float]:
+def score(summary: dict, objective: str = "catch") -> tuple[float, float]:
     """Higher is better: (success minus twice the falls, a tie-breaker)."""
     if "near_rate" in summary:         # hurried walks: near the target, soon, without running past it
         past = max(summary["mean_overshoot"] - OVERSHOOT_ALLOWED, 0.0)
@@ -86,7 +89,10 @@ def score(summary: dict) -> tuple[float, float]:
         slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # the issue asks for under 1 cm
         return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
                 -(summary["mean_time_to_arrive"] or 1e9))
-    return summary["catch_rate"] - 2.0 * summary["fall_rate"], summary["mean_reward"] or -1e9
+    rate = summary["catch_rate"] - 2.0 * summary["fall_rate"]
+    if objective == "contact":
+        rate -= 0.005 * summary.get("median_peak_hand_force", 100.0)
+    return rate, summary["mean_reward"] or -1e9
 
 
 def run_trial(objective: str, a, tiers, gains: dict) -> dict:
@@ -118,10 +124,10 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--objective", choices=("catch", "walk", "heading", "hurry"), default="catch",
+    p.add_argument("--objective", choices=("catch", "contact", "walk", "heading", "hurry"), default="catch",
                    help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away; "
                         "heading: the same walks ending at a random heading too; hurry: hurried walks "
-                        "to a catch's standing point 0.4-1.2 m aside")
+                        "to a catch's standing point 0.4-1.2 m aside; contact: catch, with softer catches scoring higher")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
@@ -139,11 +145,12 @@ def main(argv=None) -> int:
     best = None
     for i, values in enumerate(trials):
         summary = run_trial(a.objective, a, tiers, with_values(base, values))
-        sc = score(summary)
+        sc = score(summary, a.objective)
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
+        peak = f"peak {summary['median_peak_hand_force']:.1f} N  " if "median_peak_hand_force" in summary else ""
         rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
         print(f"trial {i:3d} {'(current)' if i == 0 else '':9} success {rate:.3f} fall {summary['fall_rate']:.3f} "
-              f"tie {sc[1]:9.3f}  {label}", file=sys.stderr, flush=True)
+              f"tie {sc[1]:9.3f}  {peak}{label}", file=sys.stderr, flush=True)
         if best is None or sc > best[0]:
             best = (sc, values, summary)
     sc, values, summary = best
