@@ -29,11 +29,10 @@ BODY_NAMES = (
     "thigh.R", "shin.R", "foot.R",
 )
 SIDES = ("L", "R")
-# The ball's stop in the hand is soft: contacts of the ball (a felt-covered rubber shell) and the grasp weld
-# (a padded, cupped palm) have these time constants, s (MuJoCo solref; the character's own contacts 0.02).
-# The ball sinks 1-3 cm into the hand as it stops.
-BALL_TIMECONST = 0.04
-GRASP_TIMECONST = 0.03
+# s, the grasp weld's time constant (MuJoCo solref), the same as the contacts'. The ball stops in the palm
+# within about 2 cm; a stiffer weld (0.01 s) stops it harder (about 75 N against 28 N for a tennis ball at
+# 7 m/s), a softer one (0.03 s) lets it rebound for longer than the 0.3 s a caught ball has to come to rest.
+GRASP_TIMECONST = 0.02
 
 
 @dataclass(frozen=True)
@@ -82,7 +81,7 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     body = ET.SubElement(world, "body", name="ball", pos="0 -5 1.5")
     ET.SubElement(body, "freejoint", name="ball")
     ET.SubElement(body, "geom", name="ball", type="sphere", size=f"{ball.radius}", mass=f"{ball.mass}",
-                  contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001", solref=f"{BALL_TIMECONST} 1",
+                  contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001",
                   rgba="0.85 0.9 0.2 1")
     equality = ET.SubElement(root, "equality")
     for side in SIDES:
