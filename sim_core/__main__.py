@@ -96,10 +96,11 @@ def cmd_eval(a) -> tuple[dict, int]:
     if a.n < 1:
         raise ValueError("--n must be at least 1")
     tiers = tuple(a.tier) if a.tier else TIERS
-    config = CatchConfig(strategy=a.strategy, schedule=a.schedule, policy=a.policy)
+    config = CatchConfig(strategy=a.strategy, f_max=a.f_max, schedule=a.schedule, policy=a.policy)
     name = check_schedule(config)
     out = evaluate(a.n, a.seed, tiers, config, jobs=a.jobs, progress=None if a.quiet else print_progress)
-    out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "schedule": a.schedule, "policy": name})
+    out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "f_max": a.f_max, "schedule": a.schedule,
+                "policy": name})
     return out, 0
 
 
@@ -217,6 +218,7 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=int, default=0)
     e.add_argument("--tier", action="append", choices=TIERS, help="only these tiers (repeatable)")
     e.add_argument("--strategy", default="auto", choices=("auto", "left", "right", "both"))
+    e.add_argument("--f-max", type=float, default=CatchConfig.f_max, help="N, hand force limit of the give")
     e.add_argument("--jobs", type=int, default=1, help="worker processes")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_schedule_args(e)
