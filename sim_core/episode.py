@@ -103,6 +103,7 @@ class Episode:
         self.contact_time = None
         self.grasped = {}                 # side -> True while welded
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
+        self.meet_state = None            # (t, d_ball, d_com) when the meet began
         self.give = None
         self.fell_at = None
         self.fall_reason = ""
@@ -194,10 +195,11 @@ class Episode:
             if self.give is None:
                 t_ball = self.plan.interception_time - t
                 d_hand, d_ball, d_com = self.distances()
-                if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
-                    self.arrived = (t, d_ball, d_com)
-                if self.passed_at is None and self.ball_passed(t, d_ball):
-                    self.passed_at = t
+                if self.meet is None:          # the reward's tests end where the catching phase begins
+                    if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
+                        self.arrived = (t, d_ball, d_com)
+                    if self.passed_at is None and self.ball_passed(t, d_ball):
+                        self.passed_at = t
                 full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
                 if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com,
                                                                                  **full):
@@ -205,6 +207,7 @@ class Episode:
                 if self.phase == "adapting" and self.almost_touching():
                     self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
                                            self.catch["meet_fraction"])
+                    self.meet_state = (t, d_ball, d_com)
                     self.enter("catching", t)
                 shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
                 command.com_gains = self.phase_gains[self.phase]["com"]
@@ -324,11 +327,12 @@ class Episode:
         """A catching palm that meets the ball at the interception point has arrived, wherever its target
         was: the ball touched it before reaching the point, or within ARRIVED of it (the same tolerance as
         the palms' own arrival test). Without this a caught ball whose palm settled a few cm from its
-        target would score as if the ball had passed the hands."""
+        target would score as if the ball had passed the hands. After a meet the state is the one at its
+        start, ``t`` s otherwise: the meet draws the palm back along the path, past the point."""
         if self.arrived is None:
-            _, d_ball, d_com = self.distances()
-            if self.passed_at is None and not self.ball_passed(t, d_ball):
-                self.arrived = (t, d_ball, d_com)
+            t0, d_ball, d_com = self.meet_state or (t, *self.distances()[1:])
+            if self.passed_at is None and not self.ball_passed(t0, d_ball):
+                self.arrived = (t0, d_ball, d_com)
 
     def ball_passed(self, t: float, d_ball: float) -> bool:
         """Whether the ball has passed the interception point at time ``t`` s, ``d_ball`` m from it: its
