@@ -30,8 +30,9 @@ BODY_NAMES = (
 )
 SIDES = ("L", "R")
 # s, the grasp weld's time constant (MuJoCo solref), the same as the contacts'. The ball stops in the palm
-# within about 2 cm; a stiffer weld (0.01 s) stops it harder (about 75 N against 28 N for a tennis ball at
-# 7 m/s), a softer one (0.03 s) lets it rebound for longer than the 0.3 s a caught ball has to come to rest.
+# within about 2 cm. A stiffer weld (0.01 s) stops it harder (median peak 77 N on the suite's catches,
+# against 44 N at 0.02 s with the palm at rest); a softer one (0.03 s) lets it rebound for longer than the
+# 0.3 s a caught ball has to come to rest.
 GRASP_TIMECONST = 0.02
 
 

@@ -254,8 +254,9 @@ def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None)
 class Meet:
     """The start of the catching phase, when the ball is almost touching the hand (thesis 4.2.1): from
     ``start`` s the palms move along the ball's direction ``u`` (3,), speeding up uniformly to ``speed``
-    m/s over ``lead`` s, so the ball meets a hand already moving with it (a hand at rest would stop it
-    within the palm's padding, tens of newtons). If the ball has not touched by 2 ``lead`` s they stop.
+    m/s over ``lead`` s, so the ball meets a hand already moving with it and is stopped more gently (a
+    palm at rest stops it within a few milliseconds). If the ball has not touched by 2 ``lead`` s they
+    stop.
     """
 
     start: float
