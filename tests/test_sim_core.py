@@ -244,8 +244,8 @@ def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
 
 def test_the_palm_meets_the_ball_moving_with_it():
     """The catching phase starts when the ball is almost touching (gains.toml [catch] meet_lead s from the
-    palm): at contact the palm already moves along the ball's path, and with the soft ball and grasp the
-    peak force stays in tens of newtons (a palm at rest with a stiff grasp took about 75 N)."""
+    palm): at contact the palm already moves along the ball's path, and with the grasp as soft as the
+    contacts the peak force stays in tens of newtons (a palm at rest with a stiffer grasp took about 75 N)."""
     ep = Episode(DEFAULT, CatchConfig(), seed=0)
     r = ep.run()
     assert r.outcome == "caught", r.reason
