@@ -36,6 +36,8 @@ GRIP_DECELERATION = 2600.0  # m/s^2: the grasp breaks (the ball bounces out) if 
                             # this (150 N on a tennis ball, 1.6 kN on a basketball held by the hands)
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 ARRIVED = 0.05             # m, palms this close to their interception targets have arrived
+PEAK_BOUND = 1.5           # the planner issue's contact bounds: peak hand-ball force at most this times F_max,
+TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s
 FAILED_REWARD = -20000.0
 
 
@@ -412,6 +414,7 @@ class Episode:
         phases = [{"phase": p, "start": round(s, 4), "end": round(log[i + 1][1], 4)}
                   for i, (p, s) in enumerate(log[:-1])]
         give = self.give.distance if self.give else None
+        caught = outcome == "caught"
         diagnostics = {
             "max_external_force": self.max_external,
             "max_torque_fraction": round(self.max_torque_fraction, 4),
@@ -419,6 +422,8 @@ class Episode:
             "f_max": self.config.f_max,
             "hand_travel": round(self.hand_travel, 4),
             "stopping_distance": None if give is None else round(give, 4),
+            "peak_within_bound": self.peak_hand_force <= PEAK_BOUND * self.config.f_max if caught else None,
+            "travel_within_bound": abs(self.hand_travel / give - 1.0) <= TRAVEL_BOUND if caught and give else None,
             "steps": len(self.slips),
             "mean_stance_slip": round(float(np.mean(self.slips)), 5) if self.slips else 0.0,
             "reaction_time": round(self.reaction, 4),

@@ -27,6 +27,8 @@ def run_one(args: tuple) -> dict:
             "max_external_force": r.diagnostics["max_external_force"],
             "max_torque_fraction": r.diagnostics["max_torque_fraction"],
             "peak_hand_force": r.diagnostics["peak_hand_force"], "f_max": r.diagnostics["f_max"],
+            "peak_within_bound": r.diagnostics["peak_within_bound"],
+            "travel_within_bound": r.diagnostics["travel_within_bound"],
             "hand_travel": r.diagnostics["hand_travel"], "stopping_distance": r.diagnostics["stopping_distance"],
             "steps": r.diagnostics["steps"], "mean_stance_slip": r.diagnostics["mean_stance_slip"],
             "sim_seconds": r.diagnostics["sim_seconds"], "wall_seconds": r.diagnostics["wall_seconds"]}
@@ -79,13 +81,12 @@ def summarise(episodes: list[dict]) -> dict:
     out["mean_stance_slip"] = float(np.mean(stepped)) if stepped else 0.0     # m, over episodes that stepped
     caught = [e for e in episodes if e["outcome"] == "caught"]
     if caught:
-        peak = np.array([e["peak_hand_force"] / e["f_max"] for e in caught])
         out["median_peak_hand_force"] = float(np.median([e["peak_hand_force"] for e in caught]))
-        out["median_peak_over_f_max"] = float(np.median(peak))
-        out["share_peak_within_1.5_f_max"] = float(np.mean(peak <= 1.5))
-        ratio = np.array([e["hand_travel"] / e["stopping_distance"] for e in caught if e["stopping_distance"]])
-        out["median_travel_over_stopping_distance"] = float(np.median(ratio)) if len(ratio) else None
-        out["share_travel_within_30pct"] = float(np.mean(np.abs(ratio - 1.0) <= 0.3)) if len(ratio) else None
+        out["median_peak_over_f_max"] = float(np.median([e["peak_hand_force"] / e["f_max"] for e in caught]))
+        out["share_peak_within_1.5_f_max"] = float(np.mean([e["peak_within_bound"] for e in caught]))
+        ratio = [e["hand_travel"] / e["stopping_distance"] for e in caught if e["stopping_distance"]]
+        out["median_travel_over_stopping_distance"] = float(np.median(ratio)) if ratio else None
+        out["share_travel_within_30pct"] = float(np.mean([e["travel_within_bound"] for e in caught]))
     sim = sum(e["sim_seconds"] for e in episodes)
     wall = sum(e["wall_seconds"] for e in episodes)
     out["realtime_factor"] = round(sim / wall, 2) if wall else None

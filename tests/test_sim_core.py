@@ -253,6 +253,9 @@ def test_the_palm_meets_the_ball_moving_with_it():
     assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
     assert ep.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
+    # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
+    assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
+    assert r.diagnostics["travel_within_bound"] is True
 
 
 def test_a_walking_catch_moves_the_body_by_its_feet_alone():
