@@ -12,7 +12,8 @@ time to arrive breaking ties. Seeds 1000 and up are for tuning; tests and docs u
     .venv/bin/python tools/tune.py --objective heading --param walk.turn_per_step=0.15:0.5 ... --n 12 --seed 1000
 
     .venv/bin/python tools/tune.py --objective hurry --param hurry.speed=0.7:1.6 ... --n 12 --seed 1000
-    .venv/bin/python tools/tune.py --objective contact --param catch.meet_lead=0.03:0.15 ... --n 40 --seed 1000
+    .venv/bin/python tools/tune.py --objective contact --tier reach --tier step --param catch.meet_lead=0.02:0.08 \\
+        --param catch.meet_fraction=0.2:0.8 --n 100 --seed 1006
 
 (``heading``: walks to random targets that also end facing a random heading within +-90 deg; ``hurry``:
 the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the share that comes near,
@@ -78,14 +79,14 @@ def with_values(gains: dict, values: dict) -> dict:
 
 
 def score(summary: dict, objective: str = "catch") -> tuple[float, float]:
-    """Higher is better: (success minus twice the falls, a tie-breaker)."""
-    if "near_rate" in summary:         # hurried walks: near the target, soon, without running past it
+    """Higher is better: (success minus twice the falls, a tie-breaker), for ``summary`` of ``objective``."""
+    if objective == "hurry":           # hurried walks: near the target, soon, without running past it
         past = max(summary["mean_overshoot"] - OVERSHOOT_ALLOWED, 0.0)
         slip = max(summary["mean_stance_slip"] - 0.01, 0.0)
         time_near = summary["mean_time_near"] or 10.0
         return (summary["near_rate"] - 2.0 * summary["fall_rate"] - 2.0 * past - 5.0 * slip - 0.5 * time_near,
                 -time_near)
-    if "success_rate" in summary:      # walks: the sooner at rest on the target the better
+    if objective in ("walk", "heading"):   # walks: the sooner at rest on the target the better
         slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # the issue asks for under 1 cm
         return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
                 -(summary["mean_time_to_arrive"] or 1e9))
