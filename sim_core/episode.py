@@ -20,7 +20,7 @@ import numpy as np
 from . import __version__
 from .config import CatchConfig
 from .controllers import cross3
-from .model import BODY_NAMES, GRASP_REACH, BallSpec, Layout, load_model, rest_frames
+from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, sides_of
 from .policy import policy_schedule
 from .result import PHASES, EpisodeResult
@@ -275,7 +275,7 @@ class Episode:
         ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
         if self.sides and not self.grasped and not self.dropped:
             for s in self.sides:
-                if not self.grasped and self.touching(L.hand_geom[s]) and self.over_palm(L.hand_geom[s]):
+                if not self.grasped and self.touching(L.hand_geom[s]):
                     self.grasp(s, t)
         if self.grasped and not self.dropped:
             force = self.ball_force()
@@ -294,24 +294,16 @@ class Episode:
     # ---- contacts, grasp, forces -----------------------------------------------------------------
 
     def touching(self, geom: int) -> bool:
-        """Whether the ball is within GRASP_REACH m of ``geom`` (touching or about to: it moves up to 1.6 cm
-        a step)."""
-        return mujoco.mj_geomDistance(self.model, self.data, self.layout.ball_geom, geom, GRASP_REACH,
-                                      None) < GRASP_REACH
-
-    def over_palm(self, geom: int) -> bool:
-        """Whether the ball overlaps a broad face of the hand box ``geom`` seen along its thin axis (its
-        centre at most a ball radius past the box's sides or fingertips): there closing fingers would
-        hold it; a ball glancing off an edge bounces off."""
+        """Whether the ball and ``geom`` are in contact (a plain list scan: a few contacts at most)."""
         d = self.data
-        rel = d.geom_xmat[geom].reshape(3, 3).T @ (d.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
-                                                   - d.geom_xpos[geom])
-        half, r = self.model.geom_size[geom], self.throw.ball.radius
-        return abs(rel[1]) <= half[1] + r and abs(rel[2]) <= half[2] + r
+        if d.ncon == 0:
+            return False
+        ball = self.layout.ball_geom
+        return any((a == ball and b == geom) or (a == geom and b == ball)
+                   for a, b in d.contact.geom[:d.ncon].tolist())
 
     def grasp(self, side: str, t: float) -> None:
-        """Close the hand on the ball: weld it to the hand in their current relative pose (the hands have no
-        fingers; the weld is the grip's compliance, model.GRIP_SOLREF) and stop it touching the character."""
+        """Weld the ball to the hand in their current relative pose (the hands have no fingers)."""
         m, d, L = self.model, self.data, self.layout
         eq = L.grasp[side]
         hand, ball = L.hand[side], L.ball
@@ -324,7 +316,6 @@ class Episode:
         mujoco.mju_mulQuat(rel, q_inv, d.xquat[ball])
         m.eq_data[eq, 6:10] = rel
         d.eq_active[eq] = 1
-        m.geom_contype[L.ball_geom], m.geom_conaffinity[L.ball_geom] = 0, 1     # held: touches only the floor
         self.grasped[side] = True
         if self.contact_time is None:
             self.contact_time = t
@@ -351,10 +342,8 @@ class Episode:
         return t >= self.plan.interception_time and d_ball >= ARRIVED
 
     def release(self) -> None:
-        L = self.layout
         for side in self.grasped:
-            self.data.eq_active[L.grasp[side]] = 0
-        self.model.geom_contype[L.ball_geom], self.model.geom_conaffinity[L.ball_geom] = 1, 3
+            self.data.eq_active[self.layout.grasp[side]] = 0
         self.dropped = True
 
     def ball_velocity(self) -> np.ndarray:

@@ -244,8 +244,8 @@ def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
 
 def test_the_palm_meets_the_ball_moving_with_it():
     """The catching phase starts when the ball is almost touching (gains.toml [catch] meet_lead s from the
-    palm): at contact the palm already moves along the ball's path, and the peak force stays in tens of
-    newtons (a palm at rest with a stiff grasp took about 75 N)."""
+    palm): at contact the palm already moves along the ball's path, and with the grasp as soft as the
+    contacts the peak force stays in tens of newtons (a palm at rest with a stiffer grasp took about 75 N)."""
     ep = Episode(DEFAULT, CatchConfig(), seed=0)
     r = ep.run()
     assert r.outcome == "caught", r.reason
@@ -256,38 +256,6 @@ def test_the_palm_meets_the_ball_moving_with_it():
     # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
     assert r.diagnostics["travel_within_bound"] is True
-
-
-def _ball_near_hand(ep: Episode, side: str, local: np.ndarray) -> int:
-    """Put the ball at rest at ``local`` (3,) m in the hand box's frame and update contacts; the box geom."""
-    d, L = ep.data, ep.layout
-    geom = L.hand_geom[side]
-    mujoco.mj_forward(ep.model, d)
-    d.qpos[L.ball_qpos:L.ball_qpos + 3] = d.geom_xpos[geom] + d.geom_xmat[geom].reshape(3, 3) @ local
-    d.qvel[L.ball_dof:L.ball_dof + 6] = 0.0
-    mujoco.mj_forward(ep.model, d)
-    return geom
-
-
-def test_the_hand_closes_on_a_ball_over_its_palm_not_on_one_glancing_off_an_edge():
-    ep = Episode(DEFAULT, CatchConfig(), seed=0)
-    r, (thin, wide, long) = DEFAULT.ball.radius, ep.model.geom_size[ep.layout.hand_geom["L"]]
-    near = thin + r + 0.01                              # 1 cm off the face: within reach, not touching
-    geom = _ball_near_hand(ep, "L", np.array([near, 0.0, 0.0]))
-    assert ep.touching(geom) and ep.over_palm(geom)
-    geom = _ball_near_hand(ep, "L", np.array([0.0, 0.0, -(long + r + 0.01)]))   # 1 cm past the fingertips
-    assert ep.touching(geom) and not ep.over_palm(geom)
-    geom = _ball_near_hand(ep, "L", np.array([thin + r + 0.03, 0.0, 0.0]))     # 3 cm off: out of reach
-    assert not ep.touching(geom)
-
-
-def test_a_held_ball_is_stopped_by_a_soft_grip_and_touches_only_the_floor():
-    ep = Episode(DEFAULT, CatchConfig(), seed=0)
-    r = ep.run()
-    assert r.outcome == "caught", r.reason
-    assert r.diagnostics["peak_hand_force"] < 25.0      # N; the stiff grasp on contact took about 35 N
-    ball = ep.layout.ball_geom
-    assert (ep.model.geom_contype[ball], ep.model.geom_conaffinity[ball]) == (0, 1)
 
 
 def test_a_walking_catch_moves_the_body_by_its_feet_alone():
