@@ -1,12 +1,17 @@
 # Catch Motion. Every target installs what it needs (make setup) on first use.
 PYTHON ?= python3.11
+# Python 3.13 for the Blender 5.3 tests: python3.13 on the PATH, else a pyenv 3.13 install.
+PYTHON313 ?= $(shell for p in python3.13 $$HOME/.pyenv/versions/3.13*/bin/python3.13; do \
+                 "$$p" -c "" 2>/dev/null && { echo "$$p"; break; }; done)
 VENV   := .venv
 VENV42 := .venv42
+VENV53 := .venv53
 PY     := $(VENV)/bin/python
 PY42   := $(VENV42)/bin/python
+PY53   := $(VENV53)/bin/python
 ARGS   ?=
 
-.PHONY: setup setup-42 demo test test-core test-blender test-blender-42 bench extension blender clean
+.PHONY: setup setup-42 setup-53 demo test test-core test-blender test-blender-42 test-blender-53 bench extension blender clean
 
 setup: $(VENV)/.installed
 $(VENV)/.installed: requirements/bpy50.txt
@@ -20,10 +25,17 @@ $(VENV42)/.installed: requirements/bpy42.txt
 	$(VENV42)/bin/pip install --quiet --disable-pip-version-check -r requirements/bpy42.txt
 	touch $@
 
+setup-53: $(VENV53)/.installed
+$(VENV53)/.installed: requirements/bpy53.txt
+	@test -n "$(PYTHON313)" || { echo "make: the Blender 5.3 tests need Python 3.13 (python3.13 not found; set PYTHON313=/path/to/python3.13)" >&2; exit 1; }
+	$(PYTHON313) -m venv $(VENV53)
+	$(VENV53)/bin/pip install --quiet --disable-pip-version-check -r requirements/bpy53.txt
+	touch $@
+
 demo: setup
 	$(PY) tools/blender_cli.py demo --out out
 
-test: test-core test-blender test-blender-42
+test: test-core test-blender test-blender-42 test-blender-53
 
 test-core: setup
 	$(PY) -m pytest -q tests --ignore=tests/blender
@@ -33,6 +45,9 @@ test-blender: setup
 
 test-blender-42: setup-42
 	$(PY42) -m pytest -q tests/blender
+
+test-blender-53: setup-53
+	$(PY53) -m pytest -q tests/blender
 
 bench: setup
 	$(PY) -m sim_core bench --json
