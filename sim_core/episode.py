@@ -20,7 +20,7 @@ import numpy as np
 from . import __version__
 from .config import CatchConfig
 from .controllers import cross3
-from .model import BODY_NAMES, GRASP_REACH, BallSpec, Layout, load_model, rest_frames
+from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
 from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, sides_of
 from .policy import policy_schedule
 from .result import PHASES, EpisodeResult
@@ -207,18 +207,17 @@ class Episode:
                                                                                  **full):
                     self.enter(next_phase(self.phase), t)
                 if self.phase == "adapting" and self.almost_touching():
-                    self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_travel"],
+                    self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
                                            self.catch["meet_fraction"])
                     self.meet_state = (t, d_ball, d_com)
                     self.enter("catching", t)
-                shift, vel, acc = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3), np.zeros(3))
+                shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
                 command.com_gains = self.phase_gains[self.phase]["com"]
                 kp, kd = self.phase_gains[self.phase]["hand"]
                 for s in self.sides:
                     normal = self.plan.normals[s] if self.phase != "ready" else None
                     goal = hand_goal(self.phase, s, self.plan, d.subtree_com[self.layout.pelvis])
-                    command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal,
-                                                  force=self.catch["meet_mass"] * acc)
+                    command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
             else:
                 command.com_gains = self.phase_gains["catching"]["com"]
                 kp, kd = self.phase_gains["catching"]["hand"]
@@ -236,13 +235,13 @@ class Episode:
                 self.fell_at, self.fall_reason = t, reason
 
     def almost_touching(self) -> bool:
-        """Whether the ball is within the meet's gap of the first catching palm (planner.Meet.gap of
-        ``[catch]``; thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
+        """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its
+        present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
         d, L = self.data, self.layout
         vel = self.ball_velocity()
         speed = _norm(vel)
         gap = (d.site_xpos[L.palm[self.sides[0]]] - d.qpos[L.ball_qpos:L.ball_qpos + 3]) @ vel / max(speed, 1e-9)
-        return 0.0 <= gap - self.throw.ball.radius <= Meet.gap(self.catch["meet_travel"], self.catch["meet_fraction"])
+        return 0.0 <= gap - self.throw.ball.radius <= self.catch["meet_lead"] * speed
 
     def distances(self) -> tuple[float, float, float]:
         """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets
@@ -276,7 +275,7 @@ class Episode:
         ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
         if self.sides and not self.grasped and not self.dropped:
             for s in self.sides:
-                if not self.grasped and self.touching(L.hand_geom[s]) and self.over_palm(L.hand_geom[s]):
+                if not self.grasped and self.touching(L.hand_geom[s]):
                     self.grasp(s, t)
         if self.grasped and not self.dropped:
             force = self.ball_force()
@@ -295,46 +294,28 @@ class Episode:
     # ---- contacts, grasp, forces -----------------------------------------------------------------
 
     def touching(self, geom: int) -> bool:
-        """Whether the ball is within GRASP_REACH m of ``geom`` (touching or about to: it moves up to 1.6 cm
-        a step)."""
-        return mujoco.mj_geomDistance(self.model, self.data, self.layout.ball_geom, geom, GRASP_REACH,
-                                      None) < GRASP_REACH
-
-    def over_palm(self, geom: int) -> bool:
-        """Whether the ball overlaps a broad face of the hand box ``geom`` seen along its thin axis (its
-        centre at most a ball radius past the box's sides or fingertips): there closing fingers would
-        hold it; a ball glancing off an edge bounces off."""
+        """Whether the ball and ``geom`` are in contact (a plain list scan: a few contacts at most)."""
         d = self.data
-        rel = d.geom_xmat[geom].reshape(3, 3).T @ (d.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
-                                                   - d.geom_xpos[geom])
-        half, r = self.model.geom_size[geom], self.throw.ball.radius
-        return abs(rel[1]) <= half[1] + r and abs(rel[2]) <= half[2] + r
-
-    def on_palm(self, geom: int) -> np.ndarray:
-        """Where (3,) m the ball rests in the hand box ``geom``: its present position moved along the box's
-        thin axis until it touches the face it is over."""
-        d = self.data
-        frame = d.geom_xmat[geom].reshape(3, 3)
-        rel = frame.T @ (d.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3] - d.geom_xpos[geom])
-        rel[0] = math.copysign(self.model.geom_size[geom][0] + self.throw.ball.radius, rel[0])
-        return d.geom_xpos[geom] + frame @ rel
+        if d.ncon == 0:
+            return False
+        ball = self.layout.ball_geom
+        return any((a == ball and b == geom) or (a == geom and b == ball)
+                   for a, b in d.contact.geom[:d.ncon].tolist())
 
     def grasp(self, side: str, t: float) -> None:
-        """Close the hand on the ball: weld it to the hand in their current relative pose (the hands have no
-        fingers; the weld is the grip's compliance, model.GRIP_SOLREF) and stop it touching the character."""
+        """Weld the ball to the hand in their current relative pose (the hands have no fingers)."""
         m, d, L = self.model, self.data, self.layout
         eq = L.grasp[side]
         hand, ball = L.hand[side], L.ball
         rot = d.xmat[hand].reshape(3, 3)
         m.eq_data[eq, 0:3] = 0.0
-        m.eq_data[eq, 3:6] = rot.T @ (self.on_palm(L.hand_geom[side]) - d.xpos[hand])
+        m.eq_data[eq, 3:6] = rot.T @ (d.xpos[ball] - d.xpos[hand])
         q_inv = np.zeros(4)
         mujoco.mju_negQuat(q_inv, d.xquat[hand])
         rel = np.zeros(4)
         mujoco.mju_mulQuat(rel, q_inv, d.xquat[ball])
         m.eq_data[eq, 6:10] = rel
         d.eq_active[eq] = 1
-        m.geom_contype[L.ball_geom], m.geom_conaffinity[L.ball_geom] = 0, 1     # held: touches only the floor
         self.grasped[side] = True
         if self.contact_time is None:
             self.contact_time = t
@@ -342,16 +323,7 @@ class Episode:
             self.enter("catching", t)
             palm = d.site_xpos[L.palm[side]]
             self.give = Give.at_contact(palm, self.ball_velocity(), self.throw.ball.mass, self.config.f_max,
-                                        self.meet_speed(side, palm, t))
-
-    def meet_speed(self, side: str, palm: np.ndarray, t: float) -> float | None:
-        """m/s along the ball's path at which the give starts after a meet: the palm's own speed, or the
-        meet's target speed if that is higher (the palm lags it; the give keeps driving it on). None
-        without a meet (the give then starts from the ball's speed)."""
-        if self.meet is None:
-            return None
-        own = float(self.body_velocity(self.layout.hand[side], palm) @ self.meet.u)
-        return max(own, float(self.meet.offset(t)[1] @ self.meet.u))
+                                        self.body_velocity(L.hand[side], palm) if self.meet else None)
 
     def note_arrival_at_contact(self, t: float) -> None:
         """A catching palm that meets the ball at the interception point has arrived, wherever its target
@@ -370,10 +342,8 @@ class Episode:
         return t >= self.plan.interception_time and d_ball >= ARRIVED
 
     def release(self) -> None:
-        L = self.layout
         for side in self.grasped:
-            self.data.eq_active[L.grasp[side]] = 0
-        self.model.geom_contype[L.ball_geom], self.model.geom_conaffinity[L.ball_geom] = 1, 3
+            self.data.eq_active[self.layout.grasp[side]] = 0
         self.dropped = True
 
     def ball_velocity(self) -> np.ndarray:

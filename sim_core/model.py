@@ -29,15 +29,11 @@ BODY_NAMES = (
     "thigh.R", "shin.R", "foot.R",
 )
 SIDES = ("L", "R")
-# The grasp. The hand closes on the ball when the ball comes within GRASP_REACH m of it over its palm (the
-# hands have no fingers; the hand box spans palm and fingers; Episode.over_palm): a weld then draws the ball
-# onto the palm face and holds it there, and the ball stops touching the character. The weld is the grip's
-# compliance: a spring-damper of time constant GRIP_SOLREF[0] s and damping ratio GRIP_SOLREF[1] (MuJoCo
-# solref), natural frequency 1 / (tau zeta) = 67 rad/s. Chosen so the ball sinks into the hand no more than
-# it pressed into the hand box before (about 3 cm on the frames, 4 cm at most); softer grips stop it with
-# less force but let it pass into the hand (docs/results.md).
-GRASP_REACH = 0.02
-GRIP_SOLREF = (0.03, 0.5)
+# s, the grasp weld's time constant (MuJoCo solref), the same as the contacts'. The ball stops in the palm
+# within about 2 cm. A stiffer weld (0.01 s) stops it harder (median peak 77 N on the suite's catches,
+# against 44 N at 0.02 s with the palm at rest); a softer one (0.03 s) lets it rebound for longer than the
+# 0.3 s a caught ball has to come to rest.
+GRASP_TIMECONST = 0.02
 
 
 @dataclass(frozen=True)
@@ -91,7 +87,7 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     equality = ET.SubElement(root, "equality")
     for side in SIDES:
         ET.SubElement(equality, "weld", name=f"grasp.{side}", body1=f"hand.{side}", body2="ball",
-                      active="false", solref=f"{GRIP_SOLREF[0]} {GRIP_SOLREF[1]}")
+                      active="false", solref=f"{GRASP_TIMECONST} 1")
     return ET.tostring(root, encoding="unicode")
 
 

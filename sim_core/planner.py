@@ -254,40 +254,30 @@ def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None)
 class Meet:
     """The start of the catching phase, when the ball is almost touching the hand (thesis 4.2.1): from
     ``start`` s the palms move along the ball's direction ``u`` (3,), speeding up uniformly to ``speed``
-    m/s over ``duration`` s, so the ball meets a hand already moving with it and is stopped more gently (a
-    palm at rest stops it within a few milliseconds). The meet starts when the ball is ``gap`` m away, so
-    that a ball keeping its speed touches the palm just as it reaches ``speed``, after ``travel`` m. Then
-    the palms keep that speed until 1.5 ``duration`` s and stop if the ball has not touched.
+    m/s over ``lead`` s, so the ball meets a hand already moving with it and is stopped more gently (a
+    palm at rest stops it within a few milliseconds). If the ball has not touched by 2 ``lead`` s they
+    stop.
     """
 
     start: float
     u: np.ndarray
     speed: float
-    duration: float
-
-    @staticmethod
-    def gap(travel: float, fraction: float) -> float:
-        """m between ball and palm at which a meet of ``travel`` m to ``fraction`` of the ball's speed
-        starts: the ball covers it plus ``travel`` while the palm speeds up."""
-        return travel * (2.0 / fraction - 1.0)
+    lead: float
 
     @classmethod
-    def begin(cls, t: float, ball_vel: np.ndarray, travel: float, fraction: float) -> "Meet":
+    def begin(cls, t: float, ball_vel: np.ndarray, lead: float, fraction: float) -> "Meet":
         """A meet starting at ``t`` s for a ball moving at ``ball_vel`` (3,) m/s; the palms reach
-        ``fraction`` of its speed after ``travel`` m."""
+        ``fraction`` of its speed."""
         speed = float(np.linalg.norm(ball_vel))
-        palm = fraction * speed
-        return cls(t, ball_vel / max(speed, 1e-9), palm, 2.0 * travel / max(palm, 1e-9))
+        return cls(t, ball_vel / max(speed, 1e-9), fraction * speed, lead)
 
-    def offset(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Palm displacement (3,) m from its interception target, velocity (3,) m/s and acceleration
-        (3,) m/s^2, at ``t`` s."""
-        dt = min(t - self.start, 1.5 * self.duration)
-        ramp = min(dt, self.duration)
-        acc = self.speed / self.duration
-        s = 0.5 * acc * ramp**2 + self.speed * (dt - ramp)
-        v = 0.0 if dt >= 1.5 * self.duration else acc * ramp
-        return s * self.u, v * self.u, (acc if dt < self.duration else 0.0) * self.u
+    def offset(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Palm displacement (3,) m from its interception target, and velocity (3,) m/s, at ``t`` s."""
+        dt = min(t - self.start, 2.0 * self.lead)
+        ramp = min(dt, self.lead)
+        s = 0.5 * self.speed * ramp**2 / self.lead + self.speed * (dt - ramp)
+        v = 0.0 if dt >= 2.0 * self.lead else self.speed * ramp / self.lead
+        return s * self.u, v * self.u
 
 
 @dataclass
@@ -306,13 +296,14 @@ class Give:
 
     @classmethod
     def at_contact(cls, palm: np.ndarray, ball_vel: np.ndarray, mass: float, f_max: float,
-                   palm_speed: float | None = None) -> "Give":
+                   palm_vel: np.ndarray | None = None) -> "Give":
         """The give of a palm at ``palm`` (3,) m that a ball of ``mass`` kg moving at ``ball_vel`` (3,) m/s
-        has just touched; ``f_max`` N. The palm starts at ``palm_speed`` m/s along the ball's direction
-        (after a meet), at least a quarter of the ball's; without it at the ball's."""
+        has just touched; ``f_max`` N. The palm starts at its own speed along the ball's direction
+        (``palm_vel`` (3,) m/s, after a meet), at least a quarter of the ball's; without ``palm_vel``
+        at the ball's."""
         speed = float(np.linalg.norm(ball_vel))
         u = ball_vel / speed if speed > 1e-6 else np.zeros(3)
-        start = speed if palm_speed is None else max(palm_speed, 0.25 * speed)
+        start = speed if palm_vel is None else max(float(palm_vel @ u), 0.25 * speed)
         return cls(palm.copy(), u, start, mass * speed**2 / (2.0 * f_max))
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:

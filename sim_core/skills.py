@@ -42,15 +42,13 @@ def joint_of(hinge: str) -> str:
 @dataclass
 class HandTarget:
     """Where one palm should be: pos (3,) m, vel (3,) m/s, and the virtual spring kp N/m, kd N s/m;
-    normal (3,) unit vector the palm should face (None: any); force (3,) N added to the spring's
-    (feed-forward, to accelerate the hand)."""
+    normal (3,) unit vector the palm should face (None: any)."""
 
     pos: np.ndarray
     vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     kp: float = 300.0
     kd: float = 30.0
     normal: np.ndarray | None = None
-    force: np.ndarray | None = None
 
 
 @dataclass
@@ -482,8 +480,6 @@ class WholeBody:
         f = np.array([kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
             np.asarray(hand.pos, float).tolist(), palm.tolist(), np.asarray(hand.vel, float).tolist(),
             self._vel6[3:].tolist())])                    # N, the virtual spring-damper at the palm
-        if hand.force is not None:
-            f += hand.force
         norm = math.sqrt(f @ f)
         if norm > reach["max_hand_force"]:
             f *= reach["max_hand_force"] / norm

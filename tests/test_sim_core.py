@@ -234,65 +234,28 @@ def test_a_ball_out_of_lunging_reach_is_planned_as_a_walk_when_there_is_time():
 
 def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
     from sim_core.planner import Meet
-    meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), travel=0.1, fraction=0.5)
-    speed = np.sqrt(40.0)
-    assert meet.speed == pytest.approx(0.5 * speed) and np.linalg.norm(meet.u) == pytest.approx(1.0)
-    # a ball starting Meet.gap away at its speed touches the palm as the palm reaches its speed, 0.1 m on
-    assert speed * meet.duration == pytest.approx(Meet.gap(0.1, 0.5) + 0.1)
-    shift, vel, acc = meet.offset(1.0 + meet.duration / 2)
-    assert acc == pytest.approx(meet.speed / meet.duration * meet.u) and vel == pytest.approx(0.5 * meet.speed * meet.u)
-    shift, vel, acc = meet.offset(1.0 + meet.duration + 1e-9)
-    assert shift == pytest.approx(0.1 * meet.u) and vel == pytest.approx(meet.speed * meet.u) and not acc.any()
-    late, still, _ = meet.offset(2.0)
-    assert not still.any() and late == pytest.approx(0.2 * meet.u)   # ramp, then half its time at speed
+    meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5)
+    assert meet.speed == pytest.approx(0.5 * np.sqrt(40.0)) and np.linalg.norm(meet.u) == pytest.approx(1.0)
+    shift, vel = meet.offset(1.06)
+    assert vel == pytest.approx(meet.speed * meet.u) and shift == pytest.approx(0.03 * meet.speed * meet.u)
+    late, still = meet.offset(2.0)
+    assert not still.any() and late == pytest.approx(0.09 * meet.speed * meet.u)   # ramp, then 0.06 s at speed
 
 
 def test_the_palm_meets_the_ball_moving_with_it():
-    """The catching phase starts when the ball is almost touching (Meet.gap of gains.toml [catch] from
-    the palm): at contact the palm already moves along the ball's path, and the peak force stays in tens
-    of newtons (a palm at rest with a stiff grasp took about 75 N)."""
+    """The catching phase starts when the ball is almost touching (gains.toml [catch] meet_lead s from the
+    palm): at contact the palm already moves along the ball's path, and with the grasp as soft as the
+    contacts the peak force stays in tens of newtons (a palm at rest with a stiffer grasp took about 75 N)."""
     ep = Episode(DEFAULT, CatchConfig(), seed=0)
     r = ep.run()
     assert r.outcome == "caught", r.reason
     start = next(p["start"] for p in r.phases if p["phase"] == "catching")
-    assert 0.0 < r.catch_time - start <= 1.5 * ep.meet.duration + 1e-9
+    assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
     assert ep.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
     # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
     assert r.diagnostics["travel_within_bound"] is True
-
-
-def _ball_near_hand(ep: Episode, side: str, local: np.ndarray) -> int:
-    """Put the ball at rest at ``local`` (3,) m in the hand box's frame and update contacts; the box geom."""
-    d, L = ep.data, ep.layout
-    geom = L.hand_geom[side]
-    mujoco.mj_forward(ep.model, d)
-    d.qpos[L.ball_qpos:L.ball_qpos + 3] = d.geom_xpos[geom] + d.geom_xmat[geom].reshape(3, 3) @ local
-    d.qvel[L.ball_dof:L.ball_dof + 6] = 0.0
-    mujoco.mj_forward(ep.model, d)
-    return geom
-
-
-def test_the_hand_closes_on_a_ball_over_its_palm_not_on_one_glancing_off_an_edge():
-    ep = Episode(DEFAULT, CatchConfig(), seed=0)
-    r, (thin, wide, long) = DEFAULT.ball.radius, ep.model.geom_size[ep.layout.hand_geom["L"]]
-    near = thin + r + 0.01                              # 1 cm off the face: within reach, not touching
-    geom = _ball_near_hand(ep, "L", np.array([near, 0.0, 0.0]))
-    assert ep.touching(geom) and ep.over_palm(geom)
-    geom = _ball_near_hand(ep, "L", np.array([0.0, 0.0, -(long + r + 0.01)]))   # 1 cm past the fingertips
-    assert ep.touching(geom) and not ep.over_palm(geom)
-    geom = _ball_near_hand(ep, "L", np.array([thin + r + 0.03, 0.0, 0.0]))     # 3 cm off: out of reach
-    assert not ep.touching(geom)
-
-
-def test_a_held_ball_is_stopped_by_a_soft_grip_and_touches_only_the_floor():
-    ep = Episode(DEFAULT, CatchConfig(), seed=0)
-    r = ep.run()
-    assert r.outcome == "caught", r.reason
-    assert r.diagnostics["peak_hand_force"] < 25.0      # N; the stiff grasp on contact took about 35 N
-    ball = ep.layout.ball_geom
-    assert (ep.model.geom_contype[ball], ep.model.geom_conaffinity[ball]) == (0, 1)
 
 
 def test_a_walking_catch_moves_the_body_by_its_feet_alone():
