@@ -78,8 +78,9 @@ def with_values(gains: dict, values: dict) -> dict:
     return out
 
 
-def score(summary: dict, objective: str = "catch") -> tuple[float, float]:
-    """Higher is better: (success minus twice the falls, a tie-breaker), for ``summary`` of ``objective``."""
+def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> tuple[float, float]:
+    """Higher is better: (success minus twice the falls, a tie-breaker), for ``summary`` of ``objective``;
+    catches also lose ``slip_weight`` per metre of mean stance-foot slip beyond 1 cm."""
     if objective == "hurry":           # hurried walks: near the target, soon, without running past it
         past = max(summary["mean_overshoot"] - OVERSHOOT_ALLOWED, 0.0)
         slip = max(summary["mean_stance_slip"] - 0.01, 0.0)
@@ -91,6 +92,7 @@ def score(summary: dict, objective: str = "catch") -> tuple[float, float]:
         return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
                 -(summary["mean_time_to_arrive"] or 1e9))
     rate = summary["catch_rate"] - 2.0 * summary["fall_rate"]
+    rate -= slip_weight * max((summary.get("mean_stance_slip") or 0.0) - 0.01, 0.0)
     if objective == "contact":
         rate -= 0.005 * summary.get("median_peak_hand_force", 100.0)
     return rate, summary["mean_reward"] or -1e9
@@ -102,7 +104,7 @@ def run_trial(objective: str, a, tiers, gains: dict) -> dict:
     if objective in ("walk", "heading"):
         return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading")
     # the fixed schedule: the gains and thresholds it tunes are the baseline the learned policy is measured against
-    return evaluate(a.n, a.seed, tiers, CatchConfig(schedule="fixed"), gains=gains, jobs=a.jobs)
+    return evaluate(a.n, a.seed, tiers, CatchConfig(schedule="fixed", hold=a.hold), gains=gains, jobs=a.jobs)
 
 
 def write_values(path: Path, values: dict) -> None:
@@ -135,6 +137,10 @@ def main(argv=None) -> int:
     p.add_argument("--n", type=int, default=30, help="throws per trial")
     p.add_argument("--seed", type=int, default=1000, help="training suite seed (use 1000 and up)")
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--slip-weight", type=float, default=0.0,
+                   help="catch and contact: score lost per metre of mean stance-foot slip beyond 1 cm")
+    p.add_argument("--hold", type=float, default=CatchConfig.hold,
+                   help="s each catch episode runs on after contact: longer holds count the falls that come after a catch")
     p.add_argument("--write", action="store_true", help=f"write the best values into {GAINS_TOML}")
     a = p.parse_args(argv)
     params = [parse_param(t) for t in a.param]
@@ -146,7 +152,7 @@ def main(argv=None) -> int:
     best = None
     for i, values in enumerate(trials):
         summary = run_trial(a.objective, a, tiers, with_values(base, values))
-        sc = score(summary, a.objective)
+        sc = score(summary, a.objective, a.slip_weight)
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
         peak = f"peak {summary['median_peak_hand_force']:.1f} N  " if "median_peak_hand_force" in summary else ""
         rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
