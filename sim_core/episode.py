@@ -41,17 +41,19 @@ TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s
 FAILED_REWARD = -20000.0
 
 
-def standing_state(ball: BallSpec, gains: dict | None = None) -> tuple[np.ndarray, np.ndarray, float]:
-    """qpos, qvel and COM height of the catcher after settling in the standing pose (ball parked)."""
-    return _standing_state(ball, json.dumps(gains or load_gains(), sort_keys=True))
+def standing_state(ball: BallSpec, gains: dict | None = None, ready: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray, float]:
+    """qpos, qvel and COM height of the catcher after settling in the standing pose (ball parked);
+    ``ready``: in the ready stance of a catch (``WholeBody``)."""
+    return _standing_state(ball, json.dumps(gains or load_gains(), sort_keys=True), ready)
 
 
 @functools.lru_cache(maxsize=8)
-def _standing_state(ball: BallSpec, gains_json: str) -> tuple[np.ndarray, np.ndarray, float]:
+def _standing_state(ball: BallSpec, gains_json: str, ready: bool) -> tuple[np.ndarray, np.ndarray, float]:
     model = load_model(ball)
     data = mujoco.MjData(model)
     layout = Layout(model)
-    body = WholeBody(model, layout, json.loads(gains_json))
+    body = WholeBody(model, layout, json.loads(gains_json), ready)
     data.qpos[layout.qpos] = body.q_stand
     bend = np.radians(body.gains["stand"]["knee_bend_deg"])
     data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
@@ -88,8 +90,8 @@ class Episode:
         self.model = load_model(throw.ball)
         self.data = mujoco.MjData(self.model)
         self.layout = L = Layout(self.model)
-        self.body = WholeBody(self.model, L, gains)
-        qpos, qvel, com_height = standing_state(throw.ball, gains)
+        self.body = WholeBody(self.model, L, gains, ready=True)
+        qpos, qvel, com_height = standing_state(throw.ball, gains, ready=True)
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         self.body.standing_com_height = com_height
         a, d = L.ball_qpos, L.ball_dof

@@ -33,7 +33,9 @@ class Gait:
     speed_gain 1/s (desired speed per metre to go), feedback_forward and feedback_lateral s (the
     landing point moves by these times the velocity error v - v_desired, forward and sideways, on top of
     the inverted-pendulum step: placed farther to slow down, nearer to speed up), swing_lead (how far ahead
-    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), com_kd N s/m (stance COM
+    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), lift_lead (the
+    share of that lead also given to the foot's height: below 1 the foot stays up longer and sets down nearer its
+    landing point instead of short of it), com_kd N s/m (stance COM
     velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
     the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
@@ -54,6 +56,7 @@ class Gait:
     feedback_forward: float = 0.1
     feedback_lateral: float = 0.1
     swing_lead: float = 0.1
+    lift_lead: float = 1.0
     com_kd: float = 150.0
     com_kp: float = 1500.0
     pelvis_kp: float = 500.0
@@ -190,5 +193,6 @@ class Stepper:
         s = min(max(self.phi + self.gait.swing_lead, 0.0), 1.0)
         x = _catmull_rom_1d(x0, 0.5 * (x0 + x2), x2, s)
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
-        z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s)
+        s_z = min(max(self.phi + self.gait.lift_lead * self.gait.swing_lead, 0.0), 1.0)
+        z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s_z)
         return x, y, max(z, 0.0) + ANKLE_HEIGHT

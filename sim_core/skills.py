@@ -76,9 +76,10 @@ class Command:
 
 class WholeBody:
     """Standing, stepping, walking and reaching for the catcher, as joint PD targets plus feed-forward
-    torques; ``step(data, command)`` once per controller tick."""
+    torques; ``step(data, command)`` once per controller tick. ``ready``: stand in the catcher's ready
+    stance, feet apart (gains.toml [stand] ready_abduction_deg), instead of the plain standing pose."""
 
-    def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None):
+    def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False):
         self.model, self.layout = model, layout
         self.gains = gains or load_gains()
         self.kin = ctl.Kinematics(model, layout)
@@ -87,7 +88,8 @@ class WholeBody:
         kp = np.array([pd[joint_of(h)][0] for h in layout.hinges])
         kd = np.array([pd[joint_of(h)][1] for h in layout.hinges])
         self.servo.set_gains(kp, kd)
-        self.q_stand = standing_pose(layout, self.gains["stand"]["knee_bend_deg"])
+        stand = self.gains["stand"]
+        self.q_stand = standing_pose(layout, stand["knee_bend_deg"], stand["ready_abduction_deg"] if ready else 0.0)
         self.standing_com_height = None   # m, set by the episode from the settled standing pose
         self._vel6 = np.zeros(6)
         self.arm_free = {s: np.array([layout.index(f"shoulder.{s}_x"), layout.index(f"shoulder.{s}_y"),
@@ -495,12 +497,17 @@ def _mask(layout: Layout, hinges: np.ndarray) -> np.ndarray:
     return m
 
 
-def standing_pose(layout: Layout, knee_bend_deg: float) -> np.ndarray:
-    """Hinge angles (29,) rad of the standing pose: upright, knees slightly bent, feet flat, arms down."""
+def standing_pose(layout: Layout, knee_bend_deg: float, abduction_deg: float = 0.0) -> np.ndarray:
+    """Hinge angles (29,) rad of the standing pose: upright, knees slightly bent, feet flat, arms down;
+    each hip abducted by ``abduction_deg`` (the feet apart, a wider, readier stance)."""
     q = np.zeros(len(layout.hinges))
     a = np.radians(knee_bend_deg)
+    b = np.radians(abduction_deg)
     for side in SIDES:
+        out = -b if side == "L" else b          # _y positive tips a downward segment to the right (-X)
         q[layout.index(f"hip.{side}_x")] = -a
+        q[layout.index(f"hip.{side}_y")] = out
+        q[layout.index(f"ankle.{side}_y")] = -out
         q[layout.index(f"knee.{side}_x")] = 2 * a
         q[layout.index(f"ankle.{side}_x")] = -a
         q[layout.index(f"elbow.{side}_x")] = -0.3

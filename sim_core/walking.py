@@ -29,7 +29,7 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
             gains: dict | None = None, push=None, hurry: bool = False) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
     ``target`` None: stand where the settled pose stands, for ``max_time`` s. ``hurry``: with the hurried
-    gait of a catcher (gains.toml [hurry]). Besides arrival, the diagnostics say when the COM first came
+    gait of a catcher (gains.toml [hurry]), from its ready stance. Besides arrival, the diagnostics say when the COM first came
     within NEAR m of the target (time_near s) and how far from it it strayed after that (overshoot m).
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
@@ -46,8 +46,8 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
     model = load_model(ball)
     data = mujoco.MjData(model)
     L = Layout(model)
-    body = WholeBody(model, L, gains)
-    qpos, qvel, height = standing_state(ball, gains)
+    body = WholeBody(model, L, gains, ready=hurry)
+    qpos, qvel, height = standing_state(ball, gains, ready=hurry)
     data.qpos[:], data.qvel[:] = qpos, qvel
     park_ball(data, L)
     body.standing_com_height = height

@@ -434,7 +434,11 @@ def test_step_tier_catch_keeps_stance_feet_planted(bpy_session, catch_addon):
         for a, b in stance_segments(src, result.fps):
             heads = s[bone][a:b, 0]
             slide = np.max(np.linalg.norm(heads[:, :2] - heads[0, :2], axis=1))
-            assert slide <= FOOT_SLIDE, f"{bone} slides {slide * 100:.1f} cm in stance frames {a}-{b}"
+            # the simulated ankle itself moves a little when its foot rolls onto an edge late in a stance
+            # (2.1 cm in frames 23-45 here): the rig may follow that, and add nothing of its own
+            own = np.max(np.linalg.norm(src[a:b, :2] - src[a, :2], axis=1))
+            assert slide <= max(FOOT_SLIDE, own + 0.005), \
+                f"{bone} slides {slide * 100:.1f} cm in stance frames {a}-{b} (the simulated foot {own * 100:.1f} cm)"
     assert stepped, "expected a step for a throw 1 m to the side"
     f = take.catch_frame - take.frame_start
     hand = {"left": "mixamorig:LeftHand", "right": "mixamorig:RightHand"}.get(result.strategy, "mixamorig:RightHand")
