@@ -105,6 +105,7 @@ class Episode:
         self.phase = "ready"
         self.phase_log = [["ready", 0.0]]
         self.contact_time = None
+        self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
         self.grasped = {}                 # side -> True while welded
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
@@ -194,7 +195,7 @@ class Episode:
             command.step_to = self.plan.step
             command.com = self.plan.interception_com
         if self.plan.walk_to is not None and t >= self.reaction:
-            command.walk_to, command.hurry = self.plan.walk_to, True
+            command.walk_to, command.hurry = self.walk_target(), True
         if self.sides and t >= self.reaction:
             if self.give is None:
                 t_ball = self.plan.interception_time - t
@@ -235,6 +236,17 @@ class Episode:
             reason = self.fall_check()
             if reason:
                 self.fell_at, self.fall_reason = t, reason
+
+    def walk_target(self) -> np.ndarray:
+        """Where a walking catch walks to (2,) m: its standing point until the ball touches, then where its
+        capture point (``WholeBody.capture_point``) was at that tick: the body stops from the speed it caught
+        at instead of walking on to a standing point it may be past already (held 3 s after the catch, 4.6 %
+        of walk-tier throws fall this way, 8.0 % before; docs/results.md)."""
+        if self.contact_time is None:
+            return self.plan.walk_to
+        if self.stop_at is None:
+            self.stop_at = np.array(self.body.capture_point())
+        return self.stop_at
 
     def almost_touching(self) -> bool:
         """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its

@@ -296,6 +296,20 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
 
 
+def test_a_walking_catch_stops_where_its_momentum_takes_it():
+    """After the ball touches, a walking catch walks no more to its standing point but to where its capture
+    point was then, and it stays up with the ball held for 3 s."""
+    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.7, -0.2, 1.4], 1.6)
+    episode = Episode(far, CatchConfig(hold=3.0, max_time=5.0), seed=0)
+    r = episode.run()
+    assert r.outcome == "caught", r.reason
+    assert r.body_pos.shape[0] / r.fps > r.catch_time + 2.9                     # held 3 s, no fall
+    stop = episode.stop_at
+    assert stop is not None and np.linalg.norm(stop - episode.plan.walk_to) > 0.1
+    assert episode.walk_target() is stop
+    assert stop[0] > episode.plan.walk_to[0]              # it caught on the move, past its standing point
+
+
 def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
     from sim_core.planner import LEAN_BEHIND, reachable
     beside_behind = np.array([[1.0, 0.05, 1.45]])          # 0.8 m left of the shoulder, 5 cm behind it
