@@ -114,6 +114,10 @@ class WholeBody:
             ("twist.L", np.setdiff1d(layout.arm["L"], self.arm_free["L"])),
             ("twist.R", np.setdiff1d(layout.arm["R"], self.arm_free["R"])))}
         reach = self.gains["reach"]
+        self.upper_arm = {s: layout.model_body(f"upper_arm.{s}") for s in SIDES}
+        forearm, hand = layout.model_body("forearm.L"), layout.hand["L"]
+        self.arm_lengths = (float(np.linalg.norm(model.body_pos[forearm])),      # m, shoulder to elbow
+                            float(np.linalg.norm(model.body_pos[hand]) + np.linalg.norm(model.site_pos[layout.palm["L"]])))
         self.hand_mask = {s: self.mask[f"arm.{s}"] + reach["waist_share"] * self.mask["waist"] for s in SIDES}
         # per hinge: which leg it belongs to (0 left, 1 right, 2 neither) and that leg's hip (thigh body)
         self.leg_of = np.full(len(layout.hinges), 2)
@@ -424,6 +428,17 @@ class WholeBody:
         tau[st_hip] += kin.axis[st_hip].copy() @ rest
         return tau
 
+    def elbow_for(self, data: mujoco.MjData, side: str, target) -> float:
+        """The elbow angle rad (flexion negative) that puts the palm of ``side`` as far from its shoulder as
+        ``target`` (3,) m is, by the law of cosines over the upper arm and the forearm-to-palm lengths: the
+        elbow's PD target in a reach. The virtual hand force alone folds the arm against its limits when a
+        ball comes overhead (a Jacobian-transpose local minimum); this target unfolds it."""
+        upper, lower = self.arm_lengths
+        gap = np.asarray(target, float) - data.xpos[self.upper_arm[side]]
+        d = math.sqrt(float(gap @ gap))
+        c = min(max((upper * upper + lower * lower - d * d) / (2.0 * upper * lower), -1.0), 1.0)
+        return -(math.pi - math.acos(c))
+
     def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
         """Virtual torque (3,) N m on the hand turning its palm (the hand box's thin axis, either face)
         toward ``normal`` (3,), realised through the arm's twist and wrist hinges as tau_j = w_j . T."""
@@ -475,6 +490,7 @@ class WholeBody:
         kin, L, reach = self.kin, self.layout, self.gains["reach"]
         free = self.arm_free[side]
         q_des[free] = kin.q[free]
+        q_des[free[2]] = self.elbow_for(data, side, hand.pos)
         q_des[L.waist] = kin.q[L.waist]
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
