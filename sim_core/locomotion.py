@@ -33,11 +33,11 @@ class Gait:
     speed_gain 1/s (desired speed per metre to go), feedback_forward and feedback_lateral s (the
     landing point moves by these times the velocity error v - v_desired, forward and sideways, on top of
     the inverted-pendulum step: placed farther to slow down, nearer to speed up), swing_lead (how far ahead
-    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), lift_lead (the
-    share of that lead also given to the foot's height: below 1 the foot stays up longer and sets down nearer its
-    landing point instead of short of it), com_kd N s/m (stance COM
-    velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which
-    the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
+    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), lift_lead
+    (the share of that lead also given to the foot's height: below 1 the foot stays up longer and sets down
+    nearer its landing point instead of short of it), com_kd N s/m (stance COM velocity force), com_kp N/m
+    (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
+    torque, which the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
     turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and

@@ -115,9 +115,10 @@ class WholeBody:
             ("twist.R", np.setdiff1d(layout.arm["R"], self.arm_free["R"])))}
         reach = self.gains["reach"]
         self.upper_arm = {s: layout.model_body(f"upper_arm.{s}") for s in SIDES}
-        forearm, hand = layout.model_body("forearm.L"), layout.hand["L"]
-        self.arm_lengths = (float(np.linalg.norm(model.body_pos[forearm])),      # m, shoulder to elbow
-                            float(np.linalg.norm(model.body_pos[hand]) + np.linalg.norm(model.site_pos[layout.palm["L"]])))
+        forearm, hand, palm = layout.model_body("forearm.L"), layout.hand["L"], layout.palm["L"]   # arms alike
+        upper = np.linalg.norm(model.body_pos[forearm])                                     # m, shoulder to elbow
+        lower = np.linalg.norm(model.body_pos[hand]) + np.linalg.norm(model.site_pos[palm])  # m, elbow to palm
+        self.arm_lengths = (float(upper), float(lower))
         self.hand_mask = {s: self.mask[f"arm.{s}"] + reach["waist_share"] * self.mask["waist"] for s in SIDES}
         # per hinge: which leg it belongs to (0 left, 1 right, 2 neither) and that leg's hip (thigh body)
         self.leg_of = np.full(len(layout.hinges), 2)

@@ -29,8 +29,9 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
             gains: dict | None = None, push=None, hurry: bool = False) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
     ``target`` None: stand where the settled pose stands, for ``max_time`` s. ``hurry``: with the hurried
-    gait of a catcher (gains.toml [hurry]), from its ready stance. Besides arrival, the diagnostics say when the COM first came
-    within NEAR m of the target (time_near s) and how far from it it strayed after that (overshoot m).
+    gait of a catcher (gains.toml [hurry]), from its ready stance. Besides arrival, the diagnostics say when
+    the COM first came within NEAR m of the target (time_near s) and how far from it it strayed after that
+    (overshoot m).
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
