@@ -83,6 +83,7 @@ class Episode:
         gains = gains or load_gains()
         self.phase_gains = phase_gains(gains)
         self.catch = gains["catch"]
+        self.arrive_before = gains["plan"]["arrive_before"]
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -196,6 +197,7 @@ class Episode:
             command.com = self.plan.interception_com
         if self.plan.walk_to is not None and t >= self.reaction:
             command.walk_to, command.hurry = self.walk_target(), True
+            command.speed = self.walk_pace(t, command.walk_to)
         if self.sides and t >= self.reaction:
             if self.give is None:
                 t_ball = self.plan.interception_time - t
@@ -247,6 +249,19 @@ class Episode:
         if self.stop_at is None:
             self.stop_at = np.array(self.body.capture_point())
         return self.stop_at
+
+    def walk_pace(self, t: float, target: np.ndarray) -> float | None:
+        """The speed m/s a walking catch keeps to. Before the ball touches: the pace that brings its COM to
+        ``target`` (2,) m ``[plan] arrive_before`` s before the ball reaches the interception point, not as
+        soon as it can (a body that comes early at full speed runs past), and None (the gait's own top
+        speed) once that time has come. After the ball touches: 0, steps only to come to rest (walking
+        back to the stop at full speed overshoots it again and again; docs/results.md)."""
+        if self.contact_time is not None:
+            return 0.0
+        t_left = self.plan.interception_time - self.arrive_before - t
+        if t_left <= 0.0:
+            return None
+        return _dist(self.data.subtree_com[self.layout.pelvis][:2], target) / t_left
 
     def almost_touching(self) -> bool:
         """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its

@@ -39,6 +39,9 @@ class Gait:
     (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
     torque, which the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
+    touch_down (the share of a step after which a swing foot touching the floor has landed: before it, the
+    foot is still carried along its path, and a foot that touches early is pressed into the floor and
+    throws the body up),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
     turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and
     turn_speed m/s (a walk with a heading keeps its facing until the COM is this near the target and this
@@ -72,6 +75,7 @@ class Gait:
     turn_walk: float = 1.0
     rest_com_kp: float = 3000.0
     rest_com_kd: float = 600.0
+    touch_down: float = 0.8
 
 
 def heading_frame(yaw: float) -> np.ndarray:
@@ -162,7 +166,7 @@ class Stepper:
         if self.state == "double":
             return False
         self.phi = (t - self.t0) / self.gait.step_time
-        return self.phi >= 1.0 or (self.phi > 0.8 and swing_down)
+        return self.phi >= 1.0 or (self.phi > self.gait.touch_down and swing_down)
 
     def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,
                 swing: str) -> np.ndarray:

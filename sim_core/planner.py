@@ -100,7 +100,8 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         return Plan(strategy, throw.position(t_end), float(t_end), STANDING_COM.copy(), {}, True, reason)
     x_pass = float(throw.position(t_plane if math.isfinite(t_plane) else 1.0)[0])
     lateral = np.array([1.0 if x_pass > 0 else -1.0, 0.0, 0.0])
-    moves = body_moves(strategy, lateral, **(gains or load_gains())["plan"])
+    timing = (gains or load_gains())["plan"]
+    moves = body_moves(strategy, lateral, timing["walk_start"], timing["walk_speed"])
     for kind, shift, arm_reach, behind, ready in moves:
         ok, checks, dist, comfort = reachable(path, strategy, shift, arm_reach, behind)
         ok &= times >= ready

@@ -62,7 +62,8 @@ class Command:
     step_to: (side, (2,) m): one step of that foot to that point, then stand (a lunge to reach farther);
     taken once per WholeBody. com_gains: (kp N/m, kd N s/m) of the standing COM force (None: the [stand]
     gains), the catching phases' own. hurry: walk with the hurried gait (gains.toml [hurry] over [walk]),
-    as a catcher does on its way to the ball.
+    as a catcher does on its way to the ball. speed: m/s, the walk goes no faster than this (None: the
+    gait's top speed), so that a catcher with time to spare does not come early and run past.
     """
 
     com: np.ndarray | None = None
@@ -72,6 +73,7 @@ class Command:
     step_to: tuple | None = None
     com_gains: tuple | None = None
     hurry: bool = False
+    speed: float | None = None
 
 
 class WholeBody:
@@ -207,8 +209,9 @@ class WholeBody:
         need_balance = not self.inside_feet(data, self.capture_point(), margin=gait.balance_margin)
         v_des = np.array([gx * gait.speed_gain, gy * gait.speed_gain])
         n = math.sqrt(v_des @ v_des)
-        if n > gait.speed:
-            v_des *= gait.speed / n
+        top = gait.speed if command.speed is None else min(gait.speed, command.speed)
+        if n > top:
+            v_des *= top / n
         if self.turn_phase and turning:
             v_des *= gait.turn_walk         # turning on the spot: the position is put right after the turn
         lead = gait.turn_per_step

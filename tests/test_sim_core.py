@@ -316,3 +316,30 @@ def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
     shift = np.array([0.36, 0.0, 0.0])
     assert not reachable(beside_behind, "left", shift, 0.72)[0][0]
     assert reachable(beside_behind, "left", shift, 0.72, LEAN_BEHIND)[0][0]
+
+
+def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_down():
+    from sim_core.locomotion import Gait, Stepper
+    from sim_core.model import Layout, load_model
+    stepper = Stepper(Layout(load_model()), Gait(step_time=0.4, touch_down=0.5))
+    stepper.start(0.0, "L", np.zeros(3))
+    assert not stepper.update(0.16, swing_down=True)           # 40 % of the step: still carried on its path
+    assert not stepper.update(0.24, swing_down=False)          # 60 %, in the air
+    assert stepper.update(0.24, swing_down=True)               # 60 %, touching: landed
+    assert stepper.update(0.40, swing_down=False)              # the step's time is up
+
+
+def test_a_walking_catch_with_time_to_spare_paces_its_walk():
+    """The walk's speed is capped so that the COM reaches the standing point [plan] arrive_before s before
+    the ball; once that time has come the gait's own top speed holds, and once the ball has touched the walk
+    only steps to come to rest."""
+    far = ThrowSpec.aimed([0.5, -6, 1.6], [1.7, -0.2, 1.4], 1.6)
+    episode = Episode(far, CatchConfig(), seed=0)
+    p, lead = episode.plan, episode.arrive_before
+    com = episode.data.subtree_com[episode.layout.pelvis][:2]
+    t = 0.3
+    expected = np.linalg.norm(p.walk_to - com) / (p.interception_time - lead - t)
+    assert episode.walk_pace(t, p.walk_to) == pytest.approx(expected)
+    assert episode.walk_pace(p.interception_time - lead, p.walk_to) is None
+    episode.contact_time = t
+    assert episode.walk_pace(t, p.walk_to) == 0.0
