@@ -242,8 +242,7 @@ class Episode:
     def walk_target(self) -> np.ndarray:
         """Where a walking catch walks to (2,) m: its standing point until the ball touches, then where its
         capture point (``WholeBody.capture_point``) was at that tick: the body stops from the speed it caught
-        at instead of walking on to a standing point it may be past already (held 3 s after the catch, about
-        5 % of walk-tier throws fall this way, 8 % before; docs/results.md)."""
+        at instead of walking on to a standing point it may be past already (docs/results.md)."""
         if self.contact_time is None:
             return self.plan.walk_to
         if self.stop_at is None:

@@ -162,7 +162,8 @@ class Stepper:
         self.steps += 1
 
     def update(self, t: float, swing_down: bool) -> bool:
-        """Advance phi; returns True when the swing foot has landed (phi >= 1, or touching once past gait.touch_down)."""
+        """Advance phi; returns True when the swing foot has landed (phi >= 1, or touching once past
+        ``gait.touch_down``)."""
         if self.state == "double":
             return False
         self.phi = (t - self.t0) / self.gait.step_time
