@@ -42,6 +42,9 @@ class Gait:
     touch_down (the share of a step after which a swing foot touching the floor has landed: before it, the
     foot is still carried along its path, and a foot that touches early is pressed into the floor and
     throws the body up),
+    own_side m (a swing foot lands at least this far to its own side of the COM; negative lets it land
+    under the body, past it) and foot_gap m (and at least this far beside the stance foot, across the
+    heading: with the legs colliding, a foot set down on or past the other one trips the body; 0 off),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
     turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and
     turn_speed m/s (a walk with a heading keeps its facing until the COM is this near the target and this
@@ -76,6 +79,8 @@ class Gait:
     rest_com_kp: float = 3000.0
     rest_com_kd: float = 600.0
     touch_down: float = 0.8
+    own_side: float = 0.08
+    foot_gap: float = 0.0
 
 
 def heading_frame(yaw: float) -> np.ndarray:
@@ -170,7 +175,7 @@ class Stepper:
         return self.phi >= 1.0 or (self.phi > self.gait.touch_down and swing_down)
 
     def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,
-                swing: str) -> np.ndarray:
+                swing: str, stance_foot: np.ndarray | None = None) -> np.ndarray:
         """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement (Eq. 3.5)
         of the COM velocity, plus feedback on the velocity error, plus half the stance width to the swing
         leg's side (all in the heading frame). Plain floats; the sums of products are written in the order
@@ -185,7 +190,11 @@ class Stepper:
         left = inverted_pendulum_step(v_left, h) + g.feedback_lateral * (v_left - vd_left)
         left += (0.5 if swing == "L" else -0.5) * g.stance_width
         forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
-        left = max(left, 0.08) if swing == "L" else min(left, -0.08)
+        left = max(left, g.own_side) if swing == "L" else min(left, -g.own_side)
+        if stance_foot is not None and g.foot_gap > 0:     # the feet stay apart: legs do not pass each other
+            fx, fy = float(stance_foot[0]) - cx, float(stance_foot[1]) - cy
+            beside = cos * fx + sin * fy                    # the stance foot's part toward the left
+            left = max(left, beside + g.foot_gap) if swing == "L" else min(left, beside - g.foot_gap)
         return np.array([cx + (sin * forward + cos * left), cy + ((-cos) * forward + sin * left), 0.0])
 
     def swing_target(self, landing: np.ndarray) -> np.ndarray:

@@ -318,6 +318,28 @@ def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
     assert reachable(beside_behind, "left", shift, 0.72, LEAN_BEHIND)[0][0]
 
 
+def test_the_legs_collide_with_each_other():
+    """Self-collision is off except between the legs: a foot set down on the other foot touches it."""
+    model = load_model()
+    data = mujoco.MjData(model)
+    layout = Layout(model)
+    data.qpos[layout.qpos[layout.index("hip.L_y")]] = math.radians(11)   # the left foot swung in onto the right one
+    mujoco.mj_forward(model, data)
+    feet = {int(layout.foot_geom["L"]), int(layout.foot_geom["R"])}
+    assert any(set(pair) == feet for pair in data.contact.geom[:data.ncon].tolist())
+
+
+def test_a_swing_foot_lands_beside_the_stance_foot():
+    """foot_gap: however the COM moves, the swing foot is not set down on or past the stance foot."""
+    from sim_core.locomotion import Gait, Stepper
+    stepper = Stepper(Layout(load_model()), Gait(stance_width=0.0, own_side=-0.2, foot_gap=0.1))
+    com, fast_left = np.array([0.0, 0.0, 0.95]), np.array([1.2, 0.0, 0.0])     # yaw 0: left is +X
+    free = stepper.landing(com, fast_left, np.zeros(2), 0.0, "R")
+    assert free[0] > 0.1                                 # the pendulum alone would set the right foot left of the COM
+    beside = stepper.landing(com, fast_left, np.zeros(2), 0.0, "R", stance_foot=np.array([0.05, 0.0, 0.0]))
+    assert beside[0] == pytest.approx(0.05 - 0.1)
+
+
 def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_down():
     from sim_core.locomotion import Gait, Stepper
     from sim_core.model import Layout, load_model

@@ -21,8 +21,10 @@
 
   Joints are groups of hinges named <joint>_<axis> (for example hip.L_x). Their ranges, torque limits and
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
-  joint name. Self-collision is off (character geoms never collide with each other), so arms may pass the
-  torso and legs may brush without fighting the controllers; the character touches the floor and the ball.
+  joint name. Self-collision is off except between the two legs (the contact pairs at the end): arms may
+  pass the torso without fighting the controllers, but a foot or shin cannot pass through the other leg
+  (a hurried sidestep did, before the eleventh session; docs/results.md). The character touches the floor
+  and the ball.
 -->
 <mujoco model="catcher">
   <compiler angle="radian" autolimits="true"/>
@@ -125,4 +127,13 @@
       </body>
     </body>
   </worldbody>
+  <contact>   <!-- the legs collide with each other (the default contype/conaffinity keep other parts apart) -->
+    <pair geom1="foot.L" geom2="foot.R"/>
+    <pair geom1="shin.L" geom2="shin.R"/>
+    <pair geom1="foot.L" geom2="shin.R"/>
+    <pair geom1="foot.R" geom2="shin.L"/>
+    <pair geom1="thigh.L" geom2="thigh.R"/>
+    <pair geom1="thigh.L" geom2="shin.R"/>
+    <pair geom1="thigh.R" geom2="shin.L"/>
+  </contact>
 </mujoco>
