@@ -318,15 +318,24 @@ def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
     assert reachable(beside_behind, "left", shift, 0.72, LEAN_BEHIND)[0][0]
 
 
-def test_the_legs_collide_with_each_other():
-    """Self-collision is off except between the legs: a foot set down on the other foot touches it."""
+def _touching(hinge: str, angle_deg: float, a: str, b: str) -> bool:
+    """Whether geoms ``a`` and ``b`` are in contact with ``hinge`` at ``angle_deg`` and the rest at zero."""
     model = load_model()
     data = mujoco.MjData(model)
     layout = Layout(model)
-    data.qpos[layout.qpos[layout.index("hip.L_y")]] = math.radians(11)   # the left foot swung in onto the right one
+    data.qpos[layout.qpos[layout.index(hinge)]] = math.radians(angle_deg)
     mujoco.mj_forward(model, data)
-    feet = {int(layout.foot_geom["L"]), int(layout.foot_geom["R"])}
-    assert any(set(pair) == feet for pair in data.contact.geom[:data.ncon].tolist())
+    pair = {model.geom(a).id, model.geom(b).id}
+    return any(set(p) == pair for p in data.contact.geom[:data.ncon].tolist())
+
+
+def test_the_legs_collide_with_each_other_and_the_hands_with_the_thighs():
+    """Self-collision is on for chosen pairs only (rigs/catcher/catcher.xml): a foot set down on the other
+    foot touches it, and so does a hand swung into the thigh; a hand hanging at rest touches nothing."""
+    assert _touching("hip.L_y", 11, "foot.L", "foot.R")          # the left foot swung in onto the right one
+    assert _touching("shoulder.L_y", 30, "hand.L", "thigh.R")     # the left arm swung across the body
+    assert not _touching("shoulder.L_y", 0, "hand.L", "thigh.L")
+    assert not _touching("shoulder.L_y", 30, "forearm.L", "torso")   # arms and torso never collide
 
 
 def test_a_swing_foot_lands_beside_the_stance_foot():

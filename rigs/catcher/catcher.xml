@@ -21,10 +21,12 @@
 
   Joints are groups of hinges named <joint>_<axis> (for example hip.L_x). Their ranges, torque limits and
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
-  joint name. Self-collision is off except between the two legs (the contact pairs at the end): arms may
-  pass the torso without fighting the controllers, but a foot or shin cannot pass through the other leg
-  (a hurried sidestep did, before the eleventh session; docs/results.md). The character touches the floor
-  and the ball.
+  joint name. Self-collision is on only for the contact pairs at the end: the two legs against each other
+  (a hurried sidestep set one foot through the other before the eleventh session; docs/results.md), and
+  the forearms and hands against the pelvis, head, thighs and the other forearm (a resting hand sank into
+  its thigh). Arms and torso are left out: the upper arm touches the torso at the shoulder, and a forearm
+  reaching for a ball close in front of the chest snags on it (docs/results.md). The character touches
+  the floor and the ball.
 -->
 <mujoco model="catcher">
   <compiler angle="radian" autolimits="true"/>
@@ -127,7 +129,7 @@
       </body>
     </body>
   </worldbody>
-  <contact>   <!-- the legs collide with each other (the default contype/conaffinity keep other parts apart) -->
+  <contact>   <!-- the pairs of body parts that collide (the default contype/conaffinity keep others apart) -->
     <pair geom1="foot.L" geom2="foot.R"/>
     <pair geom1="shin.L" geom2="shin.R"/>
     <pair geom1="foot.L" geom2="shin.R"/>
@@ -135,5 +137,24 @@
     <pair geom1="thigh.L" geom2="thigh.R"/>
     <pair geom1="thigh.L" geom2="shin.R"/>
     <pair geom1="thigh.R" geom2="shin.L"/>
+    <pair geom1="forearm.L" geom2="pelvis"/>
+    <pair geom1="forearm.L" geom2="head"/>
+    <pair geom1="forearm.L" geom2="thigh.L"/>
+    <pair geom1="forearm.L" geom2="thigh.R"/>
+    <pair geom1="hand.L" geom2="pelvis"/>
+    <pair geom1="hand.L" geom2="head"/>
+    <pair geom1="hand.L" geom2="thigh.L"/>
+    <pair geom1="hand.L" geom2="thigh.R"/>
+    <pair geom1="forearm.R" geom2="pelvis"/>
+    <pair geom1="forearm.R" geom2="head"/>
+    <pair geom1="forearm.R" geom2="thigh.L"/>
+    <pair geom1="forearm.R" geom2="thigh.R"/>
+    <pair geom1="hand.R" geom2="pelvis"/>
+    <pair geom1="hand.R" geom2="head"/>
+    <pair geom1="hand.R" geom2="thigh.L"/>
+    <pair geom1="hand.R" geom2="thigh.R"/>
+    <pair geom1="forearm.L" geom2="forearm.R"/>
+    <pair geom1="hand.L" geom2="forearm.R"/>
+    <pair geom1="hand.R" geom2="forearm.L"/>
   </contact>
 </mujoco>
