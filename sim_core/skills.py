@@ -393,9 +393,9 @@ class WholeBody:
         if st.fixed_landing is not None:
             st.planned = st.fixed_landing
         elif st.phi < FREEZE_LANDING or st.planned is None:  # late in the swing the landing point is kept,
-            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], yaw, swing,  # so the foot
-                                    data.xpos[L.foot[stance]])
-        landing = st.planned                                                                    # sets down still
+            stance_foot = data.xpos[L.foot[stance]]           # so the foot sets down still
+            st.planned = st.landing(kin.com, kin.com_vel, walking["v"], yaw, swing, stance_foot)
+        landing = st.planned
         ankle = st.swing_point(landing)
         r = data.xmat[L.pelvis].tolist()                         # pelvis rotation R, row-major
         dx, dy, dz = (a - h for a, h in zip(ankle, data.xpos[self.thighs[SIDES.index(swing)]].tolist()))
