@@ -179,8 +179,9 @@ class Stepper:
         """Where the swing foot should land (3,) m, sole height: the inverted-pendulum displacement (Eq. 3.5)
         of the COM velocity, plus feedback on the velocity error, plus half the stance width to the swing
         leg's side (all in the heading frame); sideways at least ``own_side`` to that side of the COM and,
-        given the ``stance_foot`` position (3,) m, at least ``foot_gap`` beside it. Plain floats; the sums of products are written in the order
-        numpy's 2x2 matrix products take them, so the numbers are the same as with heading_frame."""
+        given the ``stance_foot`` position (3,) m, at least ``foot_gap`` beside it. Plain floats; the sums
+        of products are written in the order numpy's 2x2 matrix products take them, so the numbers are the
+        same as with heading_frame."""
         g = self.gait
         sin, cos = math.sin(yaw), math.cos(yaw)          # heading_frame(yaw): forward (sin, -cos), left (cos, sin)
         (cx, cy, cz), (vx, vy, _), (vdx, vdy) = (np.asarray(a, float).tolist() for a in (com, com_vel, v_des))

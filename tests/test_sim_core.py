@@ -17,6 +17,7 @@ from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
 from sim_core.evaluate import evaluate
+from sim_core.locomotion import Gait, Stepper
 from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
 from sim_core.planner import choose_strategy, plan
 from sim_core.result import EpisodeResult
@@ -289,9 +290,9 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     assert r.outcome == "caught", r.reason
     d = r.diagnostics
     assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0
-    # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 2.7 cm per step
-    # (median) and 11 cm on its fastest step; over the walk tier 1.9-2.0 cm (median), 90 % under 9 cm
-    assert d["steps"] >= 2 and np.median(episode.slips) < 0.04 and max(episode.slips) < 0.15    # m
+    # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 2.1 cm per step
+    # (median) and 7 cm on its fastest step; over the walk tier 2.3-2.4 cm (median), 90 % under 8 cm
+    assert d["steps"] >= 2 and np.median(episode.slips) < 0.03 and max(episode.slips) < 0.15    # m
     pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
     assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
 
@@ -340,7 +341,6 @@ def test_the_legs_collide_with_each_other_and_the_hands_with_the_thighs():
 
 def test_a_swing_foot_lands_beside_the_stance_foot():
     """foot_gap: however the COM moves, the swing foot is not set down on or past the stance foot."""
-    from sim_core.locomotion import Gait, Stepper
     stepper = Stepper(Layout(load_model()), Gait(stance_width=0.0, own_side=-0.2, foot_gap=0.1))
     com, fast_left = np.array([0.0, 0.0, 0.95]), np.array([1.2, 0.0, 0.0])     # yaw 0: left is +X
     free = stepper.landing(com, fast_left, np.zeros(2), 0.0, "R")
@@ -350,8 +350,6 @@ def test_a_swing_foot_lands_beside_the_stance_foot():
 
 
 def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_down():
-    from sim_core.locomotion import Gait, Stepper
-    from sim_core.model import Layout, load_model
     stepper = Stepper(Layout(load_model()), Gait(step_time=0.4, touch_down=0.5))
     stepper.start(0.0, "L", np.zeros(3))
     assert not stepper.update(0.16, swing_down=True)           # 40 % of the step: still carried on its path
