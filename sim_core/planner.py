@@ -28,12 +28,12 @@ from .throws import ThrowSpec
 
 SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
 COMFORT = np.array([0.0, -0.45, -0.1])    # m, comfortable hand point relative to the shoulder (arm out)
-BOTH_CENTRE = np.array([0.0, -0.40, 1.30])  # m, where two hands meet most comfortably
+BOTH_CENTRE = np.array([0.0, -0.50, 1.30])  # m, where two hands meet most comfortably (forearms clear of the chest)
 BOTH_ANCHOR = np.array([0.0, 0.0, 1.43])    # m, between the shoulders
 REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
 LEAN_REACH = 0.72     # m, the same with the waist leaning all it can: tried last, with the largest lunge
 LEAN_BEHIND = 0.1     # m, and then a ball beside the body may be met this far behind the frontal plane
-NEAREST = 0.35        # m, nearest palm distance from the shoulder (closer looks cramped)
+NEAREST = 0.45        # m, nearest palm distance from the shoulder (closer, the forearm meets the chest)
 FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
 BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)

@@ -121,6 +121,11 @@ class WholeBody:
         upper = np.linalg.norm(model.body_pos[forearm])                                     # m, shoulder to elbow
         lower = np.linalg.norm(model.body_pos[hand]) + np.linalg.norm(model.site_pos[palm])  # m, elbow to palm
         self.arm_lengths = (float(upper), float(lower))
+        self.forearm = {s: layout.model_body(f"forearm.{s}") for s in SIDES}
+        self.forearm_radius = float(model.geom_size[model.geom("forearm.L").id, 0])        # m
+        self.torso_geom = model.geom("torso").id
+        self.torso_half = model.geom_size[self.torso_geom].copy()                          # (3,) m
+        self.arm_chain = {s: _mask(layout, layout.arm[s][:4]) for s in SIDES}   # shoulder and elbow hinges
         self.hand_mask = {s: self.mask[f"arm.{s}"] + reach["waist_share"] * self.mask["waist"] for s in SIDES}
         # per hinge: which leg it belongs to (0 left, 1 right, 2 neither) and that leg's hip (thigh body)
         self.leg_of = np.full(len(layout.hinges), 2)
@@ -444,6 +449,34 @@ class WholeBody:
         c = min(max((upper * upper + lower * lower - d * d) / (2.0 * upper * lower), -1.0), 1.0)
         return -(math.pi - math.acos(c))
 
+    def torso_clearance(self, data: mujoco.MjData, side: str) -> np.ndarray:
+        """Torques (29,) N m on the shoulder and elbow of ``side`` from a virtual force pushing the forearm
+        off the chest: where the forearm capsule comes within ``[reach] clear_margin`` m of the torso box
+        (its nearest of five points from elbow to wrist), a force of ``clear_kp`` N/m times the shortfall
+        pushes that point straight away from the box. The hand force steers only the palm, and a palm
+        rising in front of the chest would otherwise swing its elbow in through the torso. Returns 0.0 when
+        the forearm is clear."""
+        reach = self.gains["reach"]
+        elbow, wrist = data.xpos[self.forearm[side]], data.xpos[self.layout.hand[side]]
+        points = elbow + np.linspace(0.0, 1.0, 5)[:, None] * (wrist - elbow)           # (5, 3) m
+        frame = data.geom_xmat[self.torso_geom].reshape(3, 3)
+        local = (points - data.geom_xpos[self.torso_geom]) @ frame                      # (5, 3) m, box frame
+        excess = np.abs(local) - self.torso_half
+        outside = np.linalg.norm(np.maximum(excess, 0.0), axis=1)
+        gap = outside + np.minimum(excess.max(axis=1), 0.0) - self.forearm_radius       # (5,) m, signed
+        k = int(np.argmin(gap))
+        shortfall = reach["clear_margin"] - gap[k]
+        if shortfall <= 0.0:
+            return 0.0
+        if outside[k] > 0.0:
+            away = (local[k] - np.clip(local[k], -self.torso_half, self.torso_half)) / outside[k]
+        else:
+            away = np.zeros(3)
+            axis = int(np.argmax(excess[k]))
+            away[axis] = 1.0 if local[k, axis] >= 0.0 else -1.0
+        force = reach["clear_kp"] * shortfall * (frame @ away)                          # (3,) N
+        return (self.kin.levers(points[k]) @ force) * self.arm_chain[side]
+
     def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
         """Virtual torque (3,) N m on the hand turning its palm (the hand box's thin axis, either face)
         toward ``normal`` (3,), realised through the arm's twist and wrist hinges as tau_j = w_j . T."""
@@ -507,6 +540,7 @@ class WholeBody:
         if norm > reach["max_hand_force"]:
             f *= reach["max_hand_force"] / norm
         tau += (kin.levers(palm) @ f) * self.hand_mask[side]
+        tau += self.torso_clearance(data, side)
         if hand.normal is not None:
             tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.mask[f"twist.{side}"]
 

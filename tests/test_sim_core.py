@@ -319,24 +319,48 @@ def test_only_the_last_resort_meets_a_ball_a_little_behind_the_body():
     assert reachable(beside_behind, "left", shift, 0.72, LEAN_BEHIND)[0][0]
 
 
-def _touching(hinge: str, angle_deg: float, a: str, b: str) -> bool:
-    """Whether geoms ``a`` and ``b`` are in contact with ``hinge`` at ``angle_deg`` and the rest at zero."""
+def _touching(angles_deg: dict, a: str, b: str) -> bool:
+    """Whether geoms ``a`` and ``b`` are in contact with the hinges ``angles_deg`` (name -> degrees) so
+    bent and the rest at zero."""
     model = load_model()
     data = mujoco.MjData(model)
     layout = Layout(model)
-    data.qpos[layout.qpos[layout.index(hinge)]] = math.radians(angle_deg)
+    for hinge, angle in angles_deg.items():
+        data.qpos[layout.qpos[layout.index(hinge)]] = math.radians(angle)
     mujoco.mj_forward(model, data)
     pair = {model.geom(a).id, model.geom(b).id}
     return any(set(p) == pair for p in data.contact.geom[:data.ncon].tolist())
 
 
-def test_the_legs_collide_with_each_other_and_the_hands_with_the_thighs():
+def test_the_legs_collide_with_each_other_and_the_arms_with_the_body():
     """Self-collision is on for chosen pairs only (rigs/catcher/catcher.xml): a foot set down on the other
-    foot touches it, and so does a hand swung into the thigh; a hand hanging at rest touches nothing."""
-    assert _touching("hip.L_y", 11, "foot.L", "foot.R")          # the left foot swung in onto the right one
-    assert _touching("shoulder.L_y", 30, "hand.L", "thigh.R")     # the left arm swung across the body
-    assert not _touching("shoulder.L_y", 0, "hand.L", "thigh.L")
-    assert not _touching("shoulder.L_y", 30, "forearm.L", "torso")   # arms and torso never collide
+    foot touches it, a hand swung into the thigh touches it, and so does a forearm turned in across the
+    chest; a hand hanging at rest touches nothing."""
+    assert _touching({"hip.L_y": 11}, "foot.L", "foot.R")          # the left foot swung in onto the right one
+    assert _touching({"shoulder.L_y": 30}, "hand.L", "thigh.R")     # the left arm swung across the body
+    assert _touching({"elbow.L_x": -100, "shoulder.L_z": -60}, "forearm.L", "torso")
+    assert not _touching({"elbow.L_x": -100}, "forearm.L", "torso")  # the forearm held straight forward
+    assert not _touching({"shoulder.L_y": 0}, "hand.L", "thigh.L")
+
+
+def test_a_two_handed_catch_in_front_of_the_chest_keeps_the_forearms_out_of_it():
+    """Two palms meeting a ball close in front of the chest: the planner meets it at least NEAREST from the
+    shoulders and the torso clearance keeps the forearms off the chest (with the old planner and no
+    clearance they went 11 cm into it, docs/results.md); only the contact's softness is left."""
+    episode = Episode(ThrowSpec.aimed([0.3, -6, 1.6], [0.05, 0.0, 1.35], 1.0), CatchConfig(), seed=0)
+    model, data = episode.model, episode.data
+    torso, nearest, ft = model.geom("torso").id, [1.0], np.zeros(6)
+    forearms = [model.geom(f"forearm.{s}").id for s in ("L", "R")]
+    control = episode.control
+
+    def control_and_measure(t):
+        control(t)
+        nearest[0] = min([nearest[0]] + [mujoco.mj_geomDistance(model, data, g, torso, 0.3, ft) for g in forearms])
+
+    episode.control = control_and_measure
+    r = episode.run()
+    assert episode.plan.strategy == "both" and r.outcome == "caught", r.reason
+    assert nearest[0] > -0.01                                        # m
 
 
 def test_a_swing_foot_lands_beside_the_stance_foot():

@@ -23,10 +23,10 @@
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
   joint name. Self-collision is on only for the contact pairs at the end: the two legs against each other
   (a hurried sidestep set one foot through the other before the eleventh session; docs/results.md), and
-  the forearms and hands against the pelvis, head, thighs and the other forearm (a resting hand sank into
-  its thigh). Arms and torso are left out: the upper arm touches the torso at the shoulder, and a forearm
-  reaching for a ball close in front of the chest snags on it (docs/results.md). The character touches
-  the floor and the ball.
+  the forearms and hands against the torso, pelvis, head, thighs and the other forearm (a resting hand
+  sank into its thigh, a reaching forearm passed into the chest). The upper arms, which touch the torso at
+  the shoulder, are left out. Forearm and torso slide on each other with little friction (skin on
+  clothing), so a reaching arm is not held on the chest. The character touches the floor and the ball.
 -->
 <mujoco model="catcher">
   <compiler angle="radian" autolimits="true"/>
@@ -137,18 +137,22 @@
     <pair geom1="thigh.L" geom2="thigh.R"/>
     <pair geom1="thigh.L" geom2="shin.R"/>
     <pair geom1="thigh.R" geom2="shin.L"/>
+    <pair geom1="forearm.L" geom2="torso" friction="0.3 0.3 0.005 0.0001 0.0001"/>
     <pair geom1="forearm.L" geom2="pelvis"/>
     <pair geom1="forearm.L" geom2="head"/>
     <pair geom1="forearm.L" geom2="thigh.L"/>
     <pair geom1="forearm.L" geom2="thigh.R"/>
+    <pair geom1="hand.L" geom2="torso" friction="0.3 0.3 0.005 0.0001 0.0001"/>
     <pair geom1="hand.L" geom2="pelvis"/>
     <pair geom1="hand.L" geom2="head"/>
     <pair geom1="hand.L" geom2="thigh.L"/>
     <pair geom1="hand.L" geom2="thigh.R"/>
+    <pair geom1="forearm.R" geom2="torso" friction="0.3 0.3 0.005 0.0001 0.0001"/>
     <pair geom1="forearm.R" geom2="pelvis"/>
     <pair geom1="forearm.R" geom2="head"/>
     <pair geom1="forearm.R" geom2="thigh.L"/>
     <pair geom1="forearm.R" geom2="thigh.R"/>
+    <pair geom1="hand.R" geom2="torso" friction="0.3 0.3 0.005 0.0001 0.0001"/>
     <pair geom1="hand.R" geom2="pelvis"/>
     <pair geom1="hand.R" geom2="head"/>
     <pair geom1="hand.R" geom2="thigh.L"/>
