@@ -21,7 +21,7 @@ from . import __version__
 from .config import CatchConfig
 from .controllers import cross3
 from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
-from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, sides_of
+from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, replan, sides_of
 from .policy import policy_schedule
 from .result import PHASES, EpisodeResult
 from .skills import Command, HandTarget, WholeBody, load_gains
@@ -211,6 +211,8 @@ class Episode:
                 if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com,
                                                                                  **full):
                     self.enter(next_phase(self.phase), t)
+                if self.phase == "adapting" and self.meet is None:
+                    self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t)
                 if self.phase == "adapting" and self.almost_touching():
                     self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
                                            self.catch["meet_fraction"])
@@ -261,6 +263,20 @@ class Episode:
         if t_left <= 0.0:
             return None
         return _dist(self.data.subtree_com[self.layout.pelvis][:2], target) / t_left
+
+    def shoulder_then(self, t: float) -> np.ndarray:
+        """Where the catching hand's shoulder (3,) m will be at the planned interception time, walking on
+        toward the standing point at the COM's present speed from ``t`` s."""
+        d = self.data
+        shoulder = d.xpos[self.body.upper_arm[self.sides[0]]].copy()
+        if self.plan.walk_to is None:
+            return shoulder
+        com, vel = d.subtree_com[self.layout.pelvis][:2], d.subtree_linvel[self.layout.pelvis][:2]
+        togo = self.plan.walk_to - com
+        left = _norm(togo)
+        ahead = min(left, _norm(vel) * max(self.plan.interception_time - t, 0.0))
+        shoulder[:2] += togo * (ahead / max(left, 1e-9))
+        return shoulder
 
     def almost_touching(self) -> bool:
         """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its

@@ -17,7 +17,7 @@ documented thresholds on the ball's time to interception.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,6 +39,7 @@ BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
 MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
 EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
+EARLIEST_LEFT = 0.1   # s, a plan changed on the way meets the ball no sooner than this after the change
 PALM_HALF_THICKNESS = 0.025   # m, the hand box's half thickness (rigs/catcher/catcher.xml)
 TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's surface so it cannot slip between
 STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
@@ -116,9 +117,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), {how}: where it "
                   f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
         return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
-    energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
-    energy[~ok] = np.inf
-    i = int(np.argmin(energy))
+    i = best_point(path, times, ok, comfort, alpha, beta)
     point = path[i]
     step = walk_to = None
     if kind == "lunge":
@@ -130,6 +129,37 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     return Plan(strategy, point, float(times[i]), STANDING_COM + shift,
                 palm_targets(strategy, point, throw, times[i]), normals=palm_normals(strategy, throw, times[i]),
                 step=step, walk_to=walk_to)
+
+
+def best_point(path: np.ndarray, times: np.ndarray, ok: np.ndarray, comfort: np.ndarray, alpha: float = 1.0,
+               beta: float = 0.05) -> int:
+    """Index of q* = argmin alpha E_d + beta E_t (Eq. 4.3) over the points of ``path`` (n, 3) m at ``times``
+    (n,) s where ``ok`` (n,) holds, E_d the squared distance from ``comfort`` (3,) m, E_t = -time."""
+    energy = alpha * np.sum((path - comfort) ** 2, axis=1) - beta * times
+    energy[~ok] = np.inf
+    return int(np.argmin(energy))
+
+
+def replan(plan_: Plan, throw: ThrowSpec, shoulder: np.ndarray, t: float) -> Plan:
+    """The plan of a one-hand catch whose body is not where it was planned to be: its hand's
+    shoulder is at ``shoulder`` (3,) m at ``t`` s. If the planned palm target is out of that shoulder's
+    reach, meet the ball at the best point of its path (after ``t`` + EARLIEST_LEFT s) that the arm
+    reaches from there, if there is one; otherwise keep the plan."""
+    side = sides_of(plan_.strategy)[0]
+    if plan_.strategy == "both" or np.linalg.norm(plan_.hands[side] - shoulder) <= REACH:
+        return plan_
+    t_plane = throw.time_at_plane(0.0)
+    times = np.arange(t + EARLIEST_LEFT, t_plane + 0.15, 0.005)
+    if times.size == 0:
+        return plan_
+    path = throw.position(times)
+    ok, _, _, comfort = reachable(path, plan_.strategy, shoulder - SHOULDER[side])
+    if not ok.any():
+        return plan_
+    i = best_point(path, times, ok, comfort)
+    return replace(plan_, interception_point=path[i], interception_time=float(times[i]),
+                   hands=palm_targets(plan_.strategy, path[i], throw, times[i]),
+                   normals=palm_normals(plan_.strategy, throw, times[i]))
 
 
 def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed: float) -> list[tuple]:

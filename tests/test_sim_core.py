@@ -255,6 +255,25 @@ def test_a_ball_out_of_lunging_reach_is_planned_as_a_walk_when_there_is_time():
     assert p.declined and "walking" in p.reason
 
 
+def test_a_body_not_where_it_was_planned_meets_the_ball_where_its_arm_reaches():
+    """replan: with the shoulder 0.2 m behind and 0.2 m below where it was planned, the palm target moves to
+    a point of the ball's path within the arm's reach from there, still ahead of the ball; a body where it
+    was planned keeps its plan."""
+    from sim_core import planner
+    throw = ThrowSpec.aimed([0.5, -6, 1.6], [0.6, 0.0, 1.3], 1.0)     # a standing one-hand catch on the left
+    p = plan(throw, CatchConfig())
+    assert p.strategy == "left" and p.walk_to is None and p.step is None
+    planned = planner.SHOULDER["L"]
+    assert planner.replan(p, throw, planned, 0.6) is p
+    low_back = planned + np.array([0.0, 0.2, -0.2])
+    q = planner.replan(p, throw, low_back, 0.6)
+    assert np.linalg.norm(p.hands["L"] - low_back) > planner.REACH
+    assert np.linalg.norm(q.hands["L"] - low_back) <= planner.REACH
+    assert q.interception_time >= 0.6 + planner.EARLIEST_LEFT
+    assert q.interception_point == pytest.approx(throw.position(q.interception_time))
+    assert q.strategy == p.strategy and q.interception_com is p.interception_com
+
+
 def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
     from sim_core.planner import Meet
     meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5)
