@@ -212,7 +212,7 @@ class Episode:
                                                                                  **full):
                     self.enter(next_phase(self.phase), t)
                 if self.phase == "adapting" and self.meet is None:
-                    self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t)
+                    self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t, self.config)
                 if self.phase == "adapting" and self.almost_touching():
                     self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
                                            self.catch["meet_fraction"])

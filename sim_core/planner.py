@@ -93,7 +93,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     rigs/catcher/gains.toml, whose [plan] says how soon such a walk gets there."""
     strategy = choose_strategy(throw, config.strategy)
     t_plane = throw.time_at_plane(0.0)
-    t_end = min(t_plane + 0.15, config.max_time) if math.isfinite(t_plane) else config.max_time
+    t_end = path_end(throw, config.max_time)
     times = np.arange(EARLIEST, max(t_end, EARLIEST) + 1e-9, 0.005)
     path = throw.position(times)
     if times.size == 0 or t_end <= EARLIEST:
@@ -131,6 +131,14 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
                 step=step, walk_to=walk_to)
 
 
+def path_end(throw: ThrowSpec, max_time: float) -> float:
+    """The last time s after release at which the planner considers the ball: 0.15 s after it crosses the
+    catcher's frontal plane, and at most ``max_time`` s (the episode's end; all of it for a ball that never
+    crosses the plane)."""
+    t_plane = throw.time_at_plane(0.0)
+    return min(t_plane + 0.15, max_time) if math.isfinite(t_plane) else max_time
+
+
 def best_point(path: np.ndarray, times: np.ndarray, ok: np.ndarray, comfort: np.ndarray, alpha: float = 1.0,
                beta: float = 0.05) -> int:
     """Index of q* = argmin alpha E_d + beta E_t (Eq. 4.3) over the points of ``path`` (n, 3) m at ``times``
@@ -140,16 +148,16 @@ def best_point(path: np.ndarray, times: np.ndarray, ok: np.ndarray, comfort: np.
     return int(np.argmin(energy))
 
 
-def replan(plan_: Plan, throw: ThrowSpec, shoulder: np.ndarray, t: float) -> Plan:
+def replan(plan_: Plan, throw: ThrowSpec, shoulder: np.ndarray, t: float,
+           config: CatchConfig = CatchConfig()) -> Plan:
     """The plan of a one-hand catch whose body is not where it was planned to be: its hand's
     shoulder is at ``shoulder`` (3,) m at ``t`` s. If the planned palm target is out of that shoulder's
-    reach, meet the ball at the best point of its path (after ``t`` + EARLIEST_LEFT s) that the arm
-    reaches from there, if there is one; otherwise keep the plan."""
+    reach, meet the ball at the best point of its path (after ``t`` + EARLIEST_LEFT s, up to ``path_end``)
+    that the arm reaches from there, if there is one; otherwise keep the plan."""
     side = sides_of(plan_.strategy)[0]
     if plan_.strategy == "both" or np.linalg.norm(plan_.hands[side] - shoulder) <= REACH:
         return plan_
-    t_plane = throw.time_at_plane(0.0)
-    times = np.arange(t + EARLIEST_LEFT, t_plane + 0.15, 0.005)
+    times = np.arange(t + EARLIEST_LEFT, path_end(throw, config.max_time), 0.005)
     if times.size == 0:
         return plan_
     path = throw.position(times)

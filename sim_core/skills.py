@@ -25,6 +25,8 @@ GAINS_TOML = RIGS / "catcher" / "gains.toml"
 SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
 SOLE_HALF_WIDTH = 0.035   # m, and across it
 FREEZE_LANDING = 0.7      # part of the swing after which its landing point no longer moves
+FOREARM_SAMPLES = np.linspace(0.0, 1.0, 5)[:, None]   # where along the forearm, elbow (0) to wrist (1), its
+                                                     # clearance from the torso is checked
 
 
 @functools.lru_cache(maxsize=4)
@@ -458,7 +460,7 @@ class WholeBody:
         the forearm is clear."""
         reach = self.gains["reach"]
         elbow, wrist = data.xpos[self.forearm[side]], data.xpos[self.layout.hand[side]]
-        points = elbow + np.linspace(0.0, 1.0, 5)[:, None] * (wrist - elbow)           # (5, 3) m
+        points = elbow + FOREARM_SAMPLES * (wrist - elbow)                             # (5, 3) m
         frame = data.geom_xmat[self.torso_geom].reshape(3, 3)
         local = (points - data.geom_xpos[self.torso_geom]) @ frame                      # (5, 3) m, box frame
         excess = np.abs(local) - self.torso_half

@@ -272,6 +272,9 @@ def test_a_body_not_where_it_was_planned_meets_the_ball_where_its_arm_reaches():
     assert q.interception_time >= 0.6 + planner.EARLIEST_LEFT
     assert q.interception_point == pytest.approx(throw.position(q.interception_time))
     assert q.strategy == p.strategy and q.interception_com is p.interception_com
+    up = ThrowSpec(release=np.array([0.5, -0.45, 1.0]), velocity=np.array([0.0, 0.0, 4.5]))  # never crosses
+    p = plan(up, CatchConfig())                                          # the frontal plane: up to max_time
+    assert planner.replan(p, up, low_back, 0.5).interception_time <= CatchConfig().max_time
 
 
 def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():

@@ -17,6 +17,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sim_core import planner  # noqa: E402
+from sim_core.config import CatchConfig  # noqa: E402
 from sim_core.skills import load_gains  # noqa: E402
 from sim_core.throws import suite_throw  # noqa: E402
 
@@ -26,14 +27,14 @@ SPEEDS = (0.8, 1.05, 1.2, 1.3, 1.5, 2.0)   # m/s
 def speed_needed(throw, walk_start: float) -> float:
     """The lowest average walking speed m/s that makes ``throw`` plannable (0 when standing or a lunge
     will do, inf when no standing point of the grid reaches it)."""
-    t_plane = throw.time_at_plane(0.0)
-    times = np.arange(planner.EARLIEST, t_plane + 0.15, 0.005)
+    times = np.arange(planner.EARLIEST, planner.path_end(throw, CatchConfig().max_time), 0.005)
     path = throw.position(times)
     strategy = planner.choose_strategy(throw)
-    lateral = np.array([1.0 if throw.position(t_plane)[0] > 0 else -1.0, 0.0, 0.0])
+    lateral = np.array([1.0 if throw.position(throw.time_at_plane(0.0))[0] > 0 else -1.0, 0.0, 0.0])
     best = np.inf
     for kind, shift, reach, behind, ready in planner.body_moves(strategy, lateral, 0.0, 1.0):
-        ok = planner.reachable(path, strategy, shift, reach, behind)[0] & (times >= (ready if kind == "lunge" else 0.0))
+        soon_enough = times >= (ready if kind == "lunge" else 0.0)
+        ok = planner.reachable(path, strategy, shift, reach, behind)[0] & soon_enough
         if not ok.any():
             continue
         if kind != "walk":
