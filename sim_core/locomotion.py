@@ -45,6 +45,9 @@ class Gait:
     own_side m (a swing foot lands at least this far to its own side of the COM; negative lets it land
     under the body, past it) and foot_gap m (and at least this far beside the stance foot, across the
     heading: with the legs colliding, a foot set down on or past the other one trips the body; 0 off),
+    first_step (the first step of a walk from rest lasts this many step times: the COM, falling away from
+    the stance foot, gets over the foot that steps before that foot lands again, instead of being braked
+    by it short of there),
     balance_margin m (a step is taken when the capture point leaves the feet by more than this),
     turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and
     turn_speed m/s (a walk with a heading keeps its facing until the COM is this near the target and this
@@ -81,6 +84,7 @@ class Gait:
     touch_down: float = 0.8
     own_side: float = 0.08
     foot_gap: float = 0.0
+    first_step: float = 1.0
 
 
 def heading_frame(yaw: float) -> np.ndarray:
@@ -144,6 +148,7 @@ class Stepper:
         self.layout, self.gait = layout, gait
         self.state = "double"
         self.t0 = 0.0
+        self.duration = gait.step_time   # s, of the step under way
         self.phi = 0.0
         self.lift_off = None
         self.planned = None
@@ -159,9 +164,11 @@ class Stepper:
     def swing(self) -> str | None:
         return {"L": "R", "R": "L"}.get(self.state)
 
-    def start(self, t: float, stance: str, foot_pos: np.ndarray) -> None:
-        """Begin single stance on ``stance``; the other foot lifts off from ``foot_pos`` (3,) m."""
+    def start(self, t: float, stance: str, foot_pos: np.ndarray, first: bool = False) -> None:
+        """Begin single stance on ``stance``; the other foot lifts off from ``foot_pos`` (3,) m. ``first``:
+        the first step of a walk from rest, ``gait.first_step`` step times long."""
         self.state, self.t0, self.phi = stance, t, 0.0
+        self.duration = self.gait.step_time * (self.gait.first_step if first else 1.0)
         self.lift_off = foot_pos.copy()
         self.planned = None
         self.steps += 1
@@ -171,7 +178,7 @@ class Stepper:
         ``gait.touch_down``)."""
         if self.state == "double":
             return False
-        self.phi = (t - self.t0) / self.gait.step_time
+        self.phi = (t - self.t0) / self.duration
         return self.phi >= 1.0 or (self.phi > self.gait.touch_down and swing_down)
 
     def landing(self, com: np.ndarray, com_vel: np.ndarray, v_des: np.ndarray, yaw: float,

@@ -25,6 +25,7 @@ GAINS_TOML = RIGS / "catcher" / "gains.toml"
 SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
 SOLE_HALF_WIDTH = 0.035   # m, and across it
 FREEZE_LANDING = 0.7      # part of the swing after which its landing point no longer moves
+FROM_REST = 0.2          # m/s, a walk whose COM is slower than this when it steps starts from rest
 FOREARM_SAMPLES = np.linspace(0.0, 1.0, 5)[:, None]   # where along the forearm, elbow (0) to wrist (1), its
                                                      # clearance from the torso is checked
 
@@ -235,7 +236,8 @@ class WholeBody:
             ux, uy = v_des.tolist() if need_walk else (vx, vy)
             left = math.cos(yaw) * ux + math.sin(yaw) * uy      # the velocity's part toward the left
             stance = "R" if left > 0.05 else "L"          # step first with the leg on the side to go
-            st.start(t, stance, data.xpos[self.layout.foot[{"L": "R", "R": "L"}[stance]]])
+            st.start(t, stance, data.xpos[self.layout.foot[{"L": "R", "R": "L"}[stance]]],
+                     first=speed < FROM_REST)
             return walking
         swing = st.swing
         if st.update(t, self.foot_down(data, swing)):

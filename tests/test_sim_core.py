@@ -404,6 +404,15 @@ def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_d
     assert stepper.update(0.40, swing_down=False)              # the step's time is up
 
 
+def test_the_first_step_of_a_walk_from_rest_lasts_first_step_step_times():
+    stepper = Stepper(Layout(load_model()), Gait(step_time=0.3, first_step=1.5, touch_down=0.9))
+    stepper.start(0.0, "R", np.zeros(3), first=True)
+    assert not stepper.update(0.35, swing_down=False)          # past one step time, still swinging
+    assert stepper.update(0.45, swing_down=False)              # 1.5 step times: landed
+    stepper.start(0.45, "L", np.zeros(3))
+    assert stepper.update(0.75, swing_down=False)              # the next steps take one step time
+
+
 def test_a_walking_catch_with_time_to_spare_paces_its_walk():
     """The walk's speed is capped so that the COM reaches the standing point [plan] arrive_before s before
     the ball; once that time has come the gait's own top speed holds, and once the ball has touched the walk

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim_core.model import Layout, load_model
-from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody
+from sim_core.model import BODY_NAMES, Layout, load_model
+from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody, load_gains
 from sim_core.walking import evaluate_walks, walk_to
 
 
@@ -96,3 +96,18 @@ def test_a_hurried_walk_gets_to_a_catch_standing_point_sooner_than_a_walk():
     assert not hurried["fell"] and hurried["max_external_force"] == 0.0
     assert hurried["time_near"] is not None and hurried["time_near"] < 2.0     # s, within 12 cm (1.83 s)
     assert plain["time_near"] is None or hurried["time_near"] < plain["time_near"] - 0.3
+
+
+def test_a_hurried_walk_from_rest_gets_going_sooner_with_its_longer_first_step():
+    """[hurry] first_step: the COM falls toward the leading foot over it before that foot lands again, so
+    it is farther on 0.8 s in than with a first step as long as the others (0.48 against 0.39 m)."""
+    gains = load_gains()
+    even = {**gains, "hurry": {**gains["hurry"], "first_step": 1.0}}
+    pelvis = BODY_NAMES.index("pelvis")
+    ahead = {}
+    for name, g in (("longer", gains), ("even", even)):
+        r = walk_to([0.9, -0.3], max_time=1.0, fps=50, gains=g, hurry=True)
+        ahead[name] = float(r.body_pos[40, pelvis, 0] - r.body_pos[0, pelvis, 0])   # m, at 0.8 s
+        assert not r.diagnostics["fell"]
+    assert gains["hurry"]["first_step"] > 1.2
+    assert ahead["longer"] > ahead["even"] + 0.05
