@@ -13,9 +13,9 @@ class CatchConfig:
     """How to simulate a catch.
 
     fps: output frame rate of the result (frames/s), 1-240. strategy: "auto" lets the planner choose,
-    or force "left", "right" or "both". schedule: "policy" (the learned timing policy, the default: it
-    beats the fixed schedule on held-out throws, docs/policy.md) or "fixed" (the documented thresholds of
-    gains.toml, the baseline).
+    or force "left", "right" or "both". schedule: "policy" (the learned timing policy, the default: on
+    held-out throws it catches about as many as the fixed schedule and falls least, docs/policy.md) or
+    "fixed" (the documented thresholds of gains.toml, the baseline).
     policy: path of a policy .npz for schedule "policy" ("" = the bundled default).
     f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), in (0, 1000].
     hold: s, how long the episode runs after the catch (at least 0.5 s, the design's caught rule).
