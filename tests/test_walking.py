@@ -99,8 +99,8 @@ def test_a_hurried_walk_gets_to_a_catch_standing_point_sooner_than_a_walk():
 
 
 def test_a_hurried_walk_from_rest_gets_going_sooner_with_its_longer_first_step():
-    """[hurry] first_step: the COM falls toward the leading foot over it before that foot lands again, so
-    it is farther on 0.8 s in than with a first step as long as the others (0.48 against 0.39 m)."""
+    """[hurry] first_step: the COM falls toward the stepping foot and gets over it before that foot lands
+    again, so it is farther on 0.8 s in than with a first step as long as the others (0.48 against 0.39 m)."""
     gains = load_gains()
     even = {**gains, "hurry": {**gains["hurry"], "first_step": 1.0}}
     pelvis = BODY_NAMES.index("pelvis")
