@@ -38,6 +38,8 @@ REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 ARRIVED = 0.05             # m, palms this close to their interception targets have arrived
 PEAK_BOUND = 1.5           # the planner issue's contact bounds: peak hand-ball force at most this times F_max,
 TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s
+IMPACT_TIME = 0.02         # s after contact that count as the impact (the contacts' time constant,
+                           # model.GRASP_TIMECONST); the give's own force is the peak after it
 FAILED_REWARD = -20000.0
 
 
@@ -118,6 +120,7 @@ class Episode:
         self.max_external = 0.0
         self.max_torque_fraction = 0.0
         self.peak_hand_force = 0.0
+        self.peak_give_force = 0.0        # the same after the impact (IMPACT_TIME s after contact)
         self.hand_travel = 0.0
         self.arrived = None               # (t, d_ball, d_com) when the hands first reached their targets
         self.passed_at = None             # time the ball was first seen past the interception point
@@ -324,6 +327,8 @@ class Episode:
         if self.grasped and not self.dropped:
             force = self.ball_force()
             self.peak_hand_force = max(self.peak_hand_force, force)
+            if t - self.contact_time >= IMPACT_TIME:
+                self.peak_give_force = max(self.peak_give_force, force)
             if force > self.grip_force:
                 self.release()
             else:
@@ -463,6 +468,7 @@ class Episode:
             "max_external_force": self.max_external,
             "max_torque_fraction": round(self.max_torque_fraction, 4),
             "peak_hand_force": round(self.peak_hand_force, 3),
+            "peak_give_force": round(self.peak_give_force, 3),
             "f_max": self.config.f_max,
             "hand_travel": round(self.hand_travel, 4),
             "stopping_distance": None if give is None else round(give, 4),

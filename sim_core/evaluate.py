@@ -26,7 +26,8 @@ def run_one(args: tuple) -> dict:
             "reward": r.diagnostics["reward"], "phase_time": dict(phase_time),
             "max_external_force": r.diagnostics["max_external_force"],
             "max_torque_fraction": r.diagnostics["max_torque_fraction"],
-            "peak_hand_force": r.diagnostics["peak_hand_force"], "f_max": r.diagnostics["f_max"],
+            "peak_hand_force": r.diagnostics["peak_hand_force"],
+            "peak_give_force": r.diagnostics["peak_give_force"], "f_max": r.diagnostics["f_max"],
             "peak_within_bound": r.diagnostics["peak_within_bound"],
             "travel_within_bound": r.diagnostics["travel_within_bound"],
             "hand_travel": r.diagnostics["hand_travel"], "stopping_distance": r.diagnostics["stopping_distance"],
@@ -84,6 +85,10 @@ def summarise(episodes: list[dict]) -> dict:
         out["median_peak_hand_force"] = float(np.median([e["peak_hand_force"] for e in caught]))
         out["median_peak_over_f_max"] = float(np.median([e["peak_hand_force"] / e["f_max"] for e in caught]))
         out["share_peak_within_1.5_f_max"] = float(np.mean([e["peak_within_bound"] for e in caught]))
+        # the same once the impact is over: the give's own force (episode.IMPACT_TIME)
+        out["median_peak_give_force"] = float(np.median([e["peak_give_force"] for e in caught]))
+        out["share_give_within_1.5_f_max"] = float(np.mean([e["peak_give_force"] <= 1.5 * e["f_max"]
+                                                            for e in caught]))
         ratio = [e["hand_travel"] / e["stopping_distance"] for e in caught if e["stopping_distance"]]
         out["median_travel_over_stopping_distance"] = float(np.median(ratio)) if ratio else None
         out["share_travel_within_30pct"] = float(np.mean([e["travel_within_bound"] for e in caught]))

@@ -148,6 +148,8 @@ def test_reach_tier_is_caught_on_fresh_seeds():
     # the contact bounds of the planner issue, as shares of the catches
     assert 0.0 <= out["share_peak_within_1.5_f_max"] <= 1.0 and 0.0 <= out["share_travel_within_30pct"] <= 1.0
     assert out["median_peak_over_f_max"] == pytest.approx(out["median_peak_hand_force"] / CatchConfig.f_max)
+    assert out["median_peak_give_force"] < out["median_peak_hand_force"]
+    assert 0.0 <= out["share_give_within_1.5_f_max"] <= 1.0
 
 
 def test_same_throw_and_seed_give_identical_results():
@@ -301,6 +303,8 @@ def test_the_palm_meets_the_ball_moving_with_it():
     # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
     assert r.diagnostics["travel_within_bound"] is True
+    # the peak is the impact's: once it is over, the give stops the ball within 1.5 F_max
+    assert r.diagnostics["peak_give_force"] <= 1.5 * CatchConfig.f_max < r.diagnostics["peak_hand_force"]
 
 
 def test_a_walking_catch_moves_the_body_by_its_feet_alone():
