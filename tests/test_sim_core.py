@@ -1,12 +1,14 @@
 """The simulation core without Blender: balance, catching, honesty, determinism, files, bad input.
 
-Seeds used here are not the ones the controllers were tuned on (tools/tune_stand_reach.py uses 1000+).
+Seeds used here are not the ones the controllers were tuned on (tools/tune.py uses 1000+).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -23,6 +25,7 @@ from sim_core.planner import choose_strategy, plan
 from sim_core.result import EpisodeResult
 from sim_core.skills import Command, HandTarget, WholeBody, load_gains
 from sim_core.throws import ThrowError, ThrowSpec, standard_suite
+from sim_core.walking import walk_to
 
 DEFAULT = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
 
@@ -406,6 +409,22 @@ def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_d
     assert not stepper.update(0.24, swing_down=False)          # 60 %, in the air
     assert stepper.update(0.24, swing_down=True)               # 60 %, touching: landed
     assert stepper.update(0.40, swing_down=False)              # the step's time is up
+
+
+def test_an_ideal_sidestep_bounds_the_hurried_walk():
+    """tools/walk_speed_needed.py: the pendulum bound on a walking sidestep is faster at a quicker step,
+    starts after the reaction time, and lies above what the hurried walk really covers."""
+    spec = importlib.util.spec_from_file_location(
+        "walk_speed_needed", Path(__file__).resolve().parents[1] / "tools" / "walk_speed_needed.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    assert tool.fastest_sidestep(0.22) > tool.fastest_sidestep(0.27) > 1.0          # m/s
+    assert tool.sidestep_distance(0.15) == 0.0                                   # still reacting
+    d = [tool.sidestep_distance(t, reaction=0.0) for t in (0.6, 1.0, 1.4)]
+    assert d[1] - d[0] < d[2] - d[1] == pytest.approx(0.4 * tool.fastest_sidestep(0.27), rel=1e-3)
+    r = walk_to([1.4, -0.09], hurry=True, max_time=1.0, fps=50)
+    pelvis = r.body_pos[:, BODY_NAMES.index("pelvis"), 0]
+    assert 0.5 < pelvis[-1] - pelvis[0] < d[1]
 
 
 def test_the_first_step_of_a_walk_from_rest_lasts_first_step_step_times():

@@ -4,12 +4,19 @@ the nearest standing point of the planner's grid from which its standing reach g
 time; then the share of the throws that could be planned at all at each of a few speeds. Planning only:
 no episode is run, so it bounds what any gait with that average speed could catch.
 
+It also gives the share that an ideal sidestep could reach (``sidestep_distance``): a linear inverted
+pendulum that starts from the ready stance after the reaction time, never brakes while it speeds up, and
+then cruises at the fastest periodic sidestep the legs allow (``fastest_sidestep``). That is an upper
+bound on any walking gait of this body, whatever its controller.
+
     .venv/bin/python tools/walk_speed_needed.py --seed 777 77 2024 --n 200
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
+import math
 import sys
 from pathlib import Path
 
@@ -18,10 +25,29 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from sim_core import planner  # noqa: E402
 from sim_core.config import CatchConfig  # noqa: E402
+from sim_core.episode import REACTION  # noqa: E402
 from sim_core.skills import load_gains  # noqa: E402
 from sim_core.throws import suite_throw  # noqa: E402
 
 SPEEDS = (0.8, 1.05, 1.2, 1.3, 1.5, 2.0)   # m/s
+GRID = [(x, y) for x in np.arange(0.0, 1.81, 0.05) for y in planner.WALK_DEPTH]   # m, standing points aside
+
+
+def walks(throw, arm_reach: float = planner.REACH, behind: float = 0.0) -> list[tuple[float, float]]:
+    """[(distance m, latest time s)]: for each standing point of GRID (sideways toward the ball, forward
+    or back) from which the hand(s) reach the ball's path with ``arm_reach`` m (and ``behind`` m behind
+    the frontal plane, see planner.reachable), how far the body moves and the latest time it may arrive
+    there. Distance 0 is standing."""
+    times = np.arange(planner.EARLIEST, planner.path_end(throw, CatchConfig().max_time), 0.005)
+    path = throw.position(times)
+    strategy = planner.choose_strategy(throw)
+    side = 1.0 if throw.position(throw.time_at_plane(0.0))[0] > 0 else -1.0
+    out = []
+    for x, y in GRID:
+        ok = planner.reachable(path, strategy, np.array([side * x, y, 0.0]), arm_reach, behind)[0]
+        if ok.any():
+            out.append((math.hypot(x, y), float(times[ok].max())))
+    return out
 
 
 def speed_needed(throw, walk_start: float) -> float:
@@ -45,18 +71,76 @@ def speed_needed(throw, walk_start: float) -> float:
     return best
 
 
+def fastest_sidestep(step: float, spread: float = 0.8, gap: float = 0.065, height: float = 0.95) -> float:
+    """The fastest average speed m/s of a periodic sidestep of a linear inverted pendulum of COM ``height``
+    m, ``step`` s per step, with the feet at most ``spread`` m apart and the trailing foot landing at
+    least ``gap`` m short of the leading one (the legs collide). A search over where each foot lands
+    relative to the COM: the leading one ``a`` m ahead, the trailing one ``c`` m behind."""
+    w = math.sqrt(9.81 / height)
+    ch, sh = math.cosh(w * step), math.sinh(w * step)
+    best = 0.0
+    for a in np.arange(0.0, 0.6, 0.005):
+        for c in np.arange(-0.3, 0.4, 0.005):
+            v = (c - a * ch) * w * sh / (1.0 - ch * ch)          # COM speed as the leading foot lands
+            x1, v2 = -a * ch + v / w * sh, -a * w * sh + ch * v   # COM from the leading foot, speed, at its end
+            x2 = c * ch + v2 / w * sh                             # COM from the trailing foot at its end
+            if v > 0 and v2 > 0 and c >= x1 + gap and a + x2 <= spread:
+                best = max(best, (x1 + a + x2 - c) / (2.0 * step))
+    return best
+
+
+@functools.lru_cache(maxsize=None)
+def sidestep_distance(t: float, reaction: float = float(np.mean(REACTION)), half_stance: float = 0.19,
+                      first: float = 0.36, step: float = 0.27, cruise: float | None = None, gap: float = 0.065,
+                      height: float = 0.95) -> float:
+    """Upper bound on how far m the COM of a walking sidestep gets by ``t`` s after release: a linear
+    inverted pendulum of COM ``height`` m that starts at rest ``reaction`` s after release over the middle
+    of a stance ``2 half_stance`` m wide, first stands on the trailing foot for ``first`` s, then each
+    ``step`` s alternately sets the leading foot down under the COM (no braking) and the trailing foot
+    ``gap`` m behind it, until it reaches ``cruise`` m/s (None: ``fastest_sidestep(step)``), and keeps that
+    speed. Defaults: the ready stance, the hurried gait's step time, the legs' foot gap (gains.toml)."""
+    cruise = fastest_sidestep(step, gap=gap, height=height) if cruise is None else cruise
+    w2, dt = 9.81 / height, 0.001
+    x = v = 0.0
+    foot, lead, clock, steps = -half_stance, 0.0, 0.0, 0
+    for _ in range(max(int(round((t - reaction) / dt)), 0)):
+        if v < cruise:
+            v = min(v + w2 * (x - foot) * dt, cruise)
+            clock += dt
+            if clock >= (first if steps == 0 else step):
+                clock, steps = 0.0, steps + 1
+                if steps % 2:
+                    lead = foot = x                    # the leading foot lands under the COM
+                else:
+                    foot = lead - gap                  # the trailing foot closes up behind it
+        x += v * dt
+    return x
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, nargs="+", default=[777])
     p.add_argument("--n", type=int, default=200, help="walk-tier throws per seed")
     args = p.parse_args(argv)
     walk_start = load_gains()["plan"]["walk_start"]
-    need = np.array([speed_needed(suite_throw(s, i, ("walk",)).throw, walk_start)
-                     for s in args.seed for i in range(args.n)])
+    throws = [suite_throw(s, i, ("walk",)).throw for s in args.seed for i in range(args.n)]
+    need = np.array([speed_needed(throw, walk_start) for throw in throws])
     print(f"{need.size} walk-tier throws (seeds {' '.join(map(str, args.seed))}), walk_start {walk_start} s")
     for v in SPEEDS:
         print(f"  average speed {v:.2f} m/s: {100 * np.mean(need <= v):5.1f} % could be planned")
     print(f"  median speed needed: {np.median(need):.2f} m/s")
+    print(f"an ideal sidestep (sidestep_distance; fastest periodic sidestep at 0.27 s a step: "
+          f"{fastest_sidestep(0.27):.2f} m/s, at 0.22 s: {fastest_sidestep(0.22):.2f} m/s) could reach:")
+    lean = (planner.LEAN_REACH, planner.LEAN_BEHIND)
+    for label, (reach, behind), kw in (
+            ("standing reach at the end", (planner.REACH, 0.0), {}),
+            ("with the full lean at the end", lean, {}),
+            ("the same, 0.22 s a step", lean, {"step": 0.22}),
+            ("the same, feet 0.5 m apart at the start", lean, {"step": 0.22, "half_stance": 0.25}),
+            ("the same, no reaction time", lean, {"step": 0.22, "half_stance": 0.25, "reaction": 0.0})):
+        share = np.mean([any(d <= sidestep_distance(t, **kw) for d, t in walks(throw, reach, behind))
+                         for throw in throws])
+        print(f"  {label}: {100 * share:5.1f} %")
     return 0
 
 
