@@ -33,15 +33,20 @@ SPEEDS = (0.8, 1.05, 1.2, 1.3, 1.5, 2.0)   # m/s
 GRID = [(x, y) for x in np.arange(0.0, 1.81, 0.05) for y in planner.WALK_DEPTH]   # m, standing points aside
 
 
+def ball_path(throw):
+    """(times (n,) s, ball positions (n, 3) m, strategy, side): the part of the path the planner
+    considers, every 5 ms, the hand(s) it catches with, and +1 or -1 for the ball passing left or right."""
+    times = np.arange(planner.EARLIEST, planner.path_end(throw, CatchConfig().max_time), 0.005)
+    side = 1.0 if throw.position(throw.time_at_plane(0.0))[0] > 0 else -1.0
+    return times, throw.position(times), planner.choose_strategy(throw), side
+
+
 def walks(throw, arm_reach: float = planner.REACH, behind: float = 0.0) -> list[tuple[float, float]]:
     """[(distance m, latest time s)]: for each standing point of GRID (sideways toward the ball, forward
     or back) from which the hand(s) reach the ball's path with ``arm_reach`` m (and ``behind`` m behind
     the frontal plane, see planner.reachable), how far the body moves and the latest time it may arrive
     there. Distance 0 is standing."""
-    times = np.arange(planner.EARLIEST, planner.path_end(throw, CatchConfig().max_time), 0.005)
-    path = throw.position(times)
-    strategy = planner.choose_strategy(throw)
-    side = 1.0 if throw.position(throw.time_at_plane(0.0))[0] > 0 else -1.0
+    times, path, strategy, side = ball_path(throw)
     out = []
     for x, y in GRID:
         ok = planner.reachable(path, strategy, np.array([side * x, y, 0.0]), arm_reach, behind)[0]
@@ -53,10 +58,8 @@ def walks(throw, arm_reach: float = planner.REACH, behind: float = 0.0) -> list[
 def speed_needed(throw, walk_start: float) -> float:
     """The lowest average walking speed m/s that makes ``throw`` plannable (0 when standing or a lunge
     will do, inf when no standing point of the grid reaches it)."""
-    times = np.arange(planner.EARLIEST, planner.path_end(throw, CatchConfig().max_time), 0.005)
-    path = throw.position(times)
-    strategy = planner.choose_strategy(throw)
-    lateral = np.array([1.0 if throw.position(throw.time_at_plane(0.0))[0] > 0 else -1.0, 0.0, 0.0])
+    times, path, strategy, side = ball_path(throw)
+    lateral = np.array([side, 0.0, 0.0])
     best = np.inf
     for kind, shift, reach, behind, ready in planner.body_moves(strategy, lateral, 0.0, 1.0):
         soon_enough = times >= (ready if kind == "lunge" else 0.0)
