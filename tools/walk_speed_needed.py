@@ -101,7 +101,8 @@ def sidestep_distance(t: float, reaction: float = float(np.mean(REACTION)), half
     of a stance ``2 half_stance`` m wide, first stands on the trailing foot for ``first`` s, then each
     ``step`` s alternately sets the leading foot down under the COM (no braking) and the trailing foot
     ``gap`` m behind it, until it reaches ``cruise`` m/s (None: ``fastest_sidestep(step)``), and keeps that
-    speed. Defaults: the ready stance, the hurried gait's step time, the legs' foot gap (gains.toml)."""
+    speed. Defaults: the ready stance, the hurried walk's first step as it lands in ``walk_to`` (0.36 s),
+    its step time and its foot gap (gains.toml [hurry])."""
     cruise = fastest_sidestep(step, gap=gap, height=height) if cruise is None else cruise
     w2, dt = 9.81 / height, 0.001
     x = v = 0.0
