@@ -74,6 +74,7 @@ def speed_needed(throw, walk_start: float) -> float:
     return best
 
 
+@functools.lru_cache(maxsize=None)
 def fastest_sidestep(step: float, spread: float = 0.8, gap: float = 0.065, height: float = 0.95) -> float:
     """The fastest average speed m/s of a periodic sidestep of a linear inverted pendulum of COM ``height``
     m, ``step`` s per step, with the feet at most ``spread`` m apart and the trailing foot landing at
@@ -136,14 +137,14 @@ def main(argv=None) -> int:
     print(f"an ideal sidestep (sidestep_distance; fastest periodic sidestep at 0.27 s a step: "
           f"{fastest_sidestep(0.27):.2f} m/s, at 0.22 s: {fastest_sidestep(0.22):.2f} m/s) could reach:")
     lean = (planner.LEAN_REACH, planner.LEAN_BEHIND)
-    for label, (reach, behind), kw in (
+    reachable = {arm: [walks(throw, *arm) for throw in throws] for arm in ((planner.REACH, 0.0), lean)}
+    for label, arm, kw in (
             ("standing reach at the end", (planner.REACH, 0.0), {}),
             ("with the full lean at the end", lean, {}),
             ("the same, 0.22 s a step", lean, {"step": 0.22}),
             ("the same, feet 0.5 m apart at the start", lean, {"step": 0.22, "half_stance": 0.25}),
             ("the same, no reaction time", lean, {"step": 0.22, "half_stance": 0.25, "reaction": 0.0})):
-        share = np.mean([any(d <= sidestep_distance(t, **kw) for d, t in walks(throw, reach, behind))
-                         for throw in throws])
+        share = np.mean([any(d <= sidestep_distance(t, **kw) for d, t in points) for points in reachable[arm]])
         print(f"  {label}: {100 * share:5.1f} %")
     return 0
 
