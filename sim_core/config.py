@@ -3,9 +3,22 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass
 
 STRATEGIES = ("auto", "left", "right", "both")
+SCHEDULES = ("fixed", "policy")
+
+
+def shown(value) -> str:
+    """``value`` as messages write it: numbers with ``:g`` (infinities as "infinite"), text quoted."""
+    if isinstance(value, float) and math.isinf(value):
+        return "infinite" if value > 0 else "minus infinite"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, str):
+        return repr(value)
+    return str(value)
 
 
 @dataclass(frozen=True)
@@ -31,18 +44,29 @@ class CatchConfig:
     max_time: float = 4.0
 
     def __post_init__(self):
-        if not (math.isfinite(self.fps) and 1.0 <= self.fps <= 240.0):
-            raise ValueError(f"fps {self.fps!r} must be between 1 and 240")
+        if not _within(self.fps, 1.0, 240.0):
+            raise ValueError(f"frame rate (--fps) {shown(self.fps)} frames/s must be between 1 and 240 frames/s")
         if self.strategy not in STRATEGIES:
-            raise ValueError(f"strategy {self.strategy!r} must be one of {', '.join(STRATEGIES)}")
-        if self.schedule not in ("fixed", "policy"):
-            raise ValueError(f"schedule {self.schedule!r} must be 'fixed' or 'policy'")
-        if not (math.isfinite(self.f_max) and 0 < self.f_max <= 1000):
-            raise ValueError(f"f_max {self.f_max!r} N must be above 0 and at most 1000 N")
-        if not (math.isfinite(self.hold) and 0.5 <= self.hold <= 5.0):
-            raise ValueError(f"hold {self.hold!r} s must be between 0.5 and 5")
-        if not (math.isfinite(self.max_time) and 1.0 <= self.max_time <= 20.0):
-            raise ValueError(f"max_time {self.max_time!r} s must be between 1 and 20")
+            raise ValueError(f"strategy {shown(self.strategy)} must be one of {', '.join(STRATEGIES)}")
+        if self.schedule not in SCHEDULES:
+            raise ValueError(f"schedule {shown(self.schedule)} must be 'fixed' or 'policy'")
+        if not (_within(self.f_max, 0.0, 1000.0) and self.f_max > 0):
+            raise ValueError(f"max hand force (--f-max) {shown(self.f_max)} N must be above 0 and at most 1000 N")
+        if not _within(self.hold, 0.5, 5.0):
+            raise ValueError(f"hold {shown(self.hold)} s must be between 0.5 and 5 s")
+        if not _within(self.max_time, 1.0, 20.0):
+            raise ValueError(f"episode length (max_time) {shown(self.max_time)} s must be between 1 and 20 s")
 
     def to_dict(self) -> dict:
+        """The fields as a plain dict."""
         return asdict(self)
+
+
+def is_number(value) -> bool:
+    """Whether ``value`` is a real number (an int, float or numpy number; bools are not)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _within(value, low: float, high: float) -> bool:
+    """Whether ``value`` is a number in [low, high]."""
+    return is_number(value) and low <= value <= high

@@ -7,10 +7,12 @@ All positions are in the catcher frame: metres, Z up, the catcher standing at th
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .config import is_number, shown
 from .model import BallSpec
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -37,20 +39,17 @@ class ThrowSpec:
     ball: BallSpec = field(default_factory=BallSpec)
 
     def __post_init__(self):
-        release = np.asarray(self.release, dtype=float)
-        velocity = np.asarray(self.velocity, dtype=float)
-        if release.shape != (3,) or velocity.shape != (3,):
-            raise ThrowError("release and velocity must be 3 numbers each (x, y, z)")
-        if not (np.all(np.isfinite(release)) and np.all(np.isfinite(velocity))):
-            raise ThrowError(f"throw has a non-finite value: release {release}, velocity {velocity}")
+        release = vector3(self.release, "release point")
+        velocity = vector3(self.velocity, "release velocity")
         if not 0.0 <= release[2] <= 4.0:
-            raise ThrowError(f"release height {release[2]:.2f} m is outside 0-4 m; move the thrower")
-        if float(np.hypot(release[0], release[1])) < BODY_RADIUS and release[2] < BODY_HEIGHT:
-            raise ThrowError(f"the ball is released inside the catcher's body at {release.round(2)}; "
-                             "move the thrower at least 1 m away")
+            raise ThrowError(f"release height {shown(float(release[2]))} m is outside 0-4 m; move the thrower")
+        distance = float(np.hypot(release[0], release[1]))
+        if distance < BODY_RADIUS and release[2] < BODY_HEIGHT:
+            raise ThrowError(f"the ball is released inside the catcher's body, {distance:.2f} m from its axis; "
+                             f"move the thrower at least {BODY_RADIUS:g} m away (or above {BODY_HEIGHT:g} m)")
         speed = float(np.linalg.norm(velocity))
         if speed > MAX_SPEED:
-            raise ThrowError(f"release speed {speed:.1f} m/s is above {MAX_SPEED:.0f} m/s; "
+            raise ThrowError(f"release speed {speed:.3g} m/s is above {MAX_SPEED:g} m/s; "
                              "use a longer flight time or a nearer thrower")
         object.__setattr__(self, "release", tuple(float(v) for v in release))
         object.__setattr__(self, "velocity", tuple(float(v) for v in velocity))
@@ -58,14 +57,13 @@ class ThrowSpec:
     @classmethod
     def aimed(cls, release, arrival, flight_time: float, ball: BallSpec = BallSpec()) -> "ThrowSpec":
         """The throw from ``release`` (3,) m that passes ``arrival`` (3,) m after ``flight_time`` s."""
-        if not (isinstance(flight_time, (int, float)) and math.isfinite(flight_time)):
-            raise ThrowError(f"flight time {flight_time!r} is not a number of seconds")
+        if not (is_number(flight_time) and math.isfinite(flight_time)):
+            raise ThrowError(f"flight time {shown(flight_time)} is not a finite number of seconds")
         if not 0.0 < flight_time <= MAX_FLIGHT:
-            raise ThrowError(f"flight time {flight_time:.3g} s must be above 0 and at most {MAX_FLIGHT:.0f} s")
-        release = np.asarray(release, dtype=float)
-        arrival = np.asarray(arrival, dtype=float)
-        if release.shape != (3,) or arrival.shape != (3,) or not np.all(np.isfinite(np.r_[release, arrival])):
-            raise ThrowError(f"release {release} and arrival {arrival} must be 3 finite numbers each")
+            raise ThrowError(f"flight time {shown(float(flight_time))} s must be above 0 and at most "
+                             f"{MAX_FLIGHT:g} s")
+        release = vector3(release, "release point")
+        arrival = vector3(arrival, "arrival point")
         velocity = (arrival - release - 0.5 * GRAVITY * flight_time**2) / flight_time
         return cls(tuple(release), tuple(velocity), ball)
 
@@ -92,12 +90,43 @@ class ThrowSpec:
         return {"release": list(self.release), "velocity": list(self.velocity), "ball": asdict(self.ball)}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "ThrowSpec":
-        """Inverse of ``to_dict``; also accepts an aim {"release", "arrival", "flight_time"[, "ball"]}."""
-        ball = BallSpec(**d.get("ball", {}))
+    def from_dict(cls, d) -> "ThrowSpec":
+        """Inverse of ``to_dict``; also accepts an aim {"release", "arrival", "flight_time"[, "ball"]}.
+        ThrowError names the missing or bad entry."""
+        if not isinstance(d, Mapping) or "release" not in d:
+            raise ThrowError("a throw needs release + arrival + flight_time, or release + velocity")
+        ball = ball_from_dict(d.get("ball", {}))
         if "velocity" in d:
-            return cls(tuple(d["release"]), tuple(d["velocity"]), ball)
+            if "arrival" in d or "flight_time" in d:
+                raise ThrowError("give velocity or arrival + flight_time, not both")
+            return cls(d["release"], d["velocity"], ball)
+        if "arrival" not in d or "flight_time" not in d:
+            raise ThrowError("release needs arrival + flight_time (or velocity)")
         return cls.aimed(d["release"], d["arrival"], d["flight_time"], ball)
+
+
+def vector3(value, what: str) -> np.ndarray:
+    """``value`` as a (3,) float array; ThrowError naming ``what`` unless it is 3 finite numbers."""
+    try:
+        items = None if isinstance(value, (str, bytes, Mapping)) else list(value)
+    except TypeError:
+        items = None
+    if items is None or len(items) != 3 or not all(is_number(v) for v in items):
+        raise ThrowError(f"{what} {shown(value)} must be 3 numbers (x, y, z)")
+    v = np.asarray(items, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise ThrowError(f"{what} ({', '.join(shown(float(x)) for x in v)}) must be 3 finite numbers (x, y, z)")
+    return v
+
+
+def ball_from_dict(d) -> BallSpec:
+    """The BallSpec of {"mass": kg, "radius": m} (either may be left out); ThrowError if it is not one."""
+    if not isinstance(d, Mapping) or set(d) - {"mass", "radius"} or not all(map(is_number, d.values())):
+        raise ThrowError(f'ball {shown(d)} must be {{"mass": kg, "radius": m}} (numbers)')
+    try:
+        return BallSpec(**{k: float(v) for k, v in d.items()})
+    except ValueError as e:
+        raise ThrowError(str(e)) from None
 
 
 # ---- the standard throw suite (design sketch) -------------------------------------------------------
