@@ -160,8 +160,8 @@ def add_walk(sub) -> None:
 def cmd_walk(a) -> tuple[dict, int]:
     """Walk to --to X Y (optionally ending at --heading), or evaluate --random N targets."""
     if a.random is not None:
-        if a.to is not None or a.out:
-            raise UsageError("give --to X Y (and --out) or --random N, not both")
+        if a.to is not None or a.heading is not None or a.out:
+            raise UsageError("give --to X Y (with --heading, --out) or --random N (with --with-heading), not both")
         out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading)
         if not a.episodes:
             out.pop("episodes")

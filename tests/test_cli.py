@@ -224,3 +224,36 @@ def test_refused_commands_exit_2_quickly_with_one_line(argv):
     assert code == 2 and seconds < 5.0
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert "error" in json.loads(out.strip().splitlines()[-1])
+
+
+class Stub:
+    """A stand of walking.walk_to, or a catch of episode.simulate, as far as the command line reads it."""
+
+    def __init__(self, outcome: str, **diagnostics):
+        self.outcome, self.diagnostics = outcome, {"fell": outcome == "fell", **diagnostics}
+
+    def summary(self) -> dict:
+        return {"outcome": self.outcome, **self.diagnostics}
+
+
+def test_a_stand_that_diverged_is_a_fall_with_exit_1(capsys, monkeypatch):
+    import sim_core.__main__ as cli
+    monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=True, push_force=math.nan,
+                                                              reason="the simulation diverged"))
+    code, out, _ = run_main(capsys, "stand", "--push", "1e9", "0")
+    assert code == 1 and out["outcome"] == "fell" and out["fell"] and out["diverged"]
+    assert out["push_force"] is None                        # strict JSON: no NaN
+    monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=False))
+    assert run_main(capsys, "stand", "--seconds", "1")[:2] == (0, {"outcome": "stood", "fell": False,
+                                                                   "diverged": False})
+
+
+def test_a_catch_that_diverged_exits_1(capsys, monkeypatch):
+    import sim_core.__main__ as cli
+    monkeypatch.setattr(cli, "simulate", lambda *a, **kw: Stub("fell", diverged=True))
+    code, out, _ = run_main(capsys, "catch", "--suite-seed", "1")
+    assert code == 1 and out["outcome"] == "fell" and out["diverged"]
+
+
+def test_walk_refuses_a_target_with_random_targets(capsys):
+    assert "not both" in refused(capsys, "walk", "--random", "3", "--heading", "10")
