@@ -139,6 +139,8 @@ def add_stand(sub) -> None:
 def cmd_stand(a) -> tuple[dict, int]:
     """Stand for --seconds, optionally pushed at the torso; or survey the largest pushes survived."""
     if a.survey:
+        if a.push is not None:
+            raise UsageError("--survey tries its own pushes: give --survey or --push FX FY, not both")
         return {"largest_push_survived_n": push_survey(duration=a.duration), "duration": a.duration}, 0
     push = None if a.push is None else (np.array([a.push[0], a.push[1], 0.0]), 0.5, a.duration)
     return motion_json(walk_to(None, push=push, max_time=a.seconds))
@@ -241,12 +243,16 @@ def cmd_bench(a) -> tuple[dict, int]:
 
 # ---- the command line -----------------------------------------------------------------------------
 
+COMMANDS = {"catch": add_catch, "eval": add_eval, "train": add_train, "stand": add_stand, "walk": add_walk,
+            "bench": add_bench}
+
+
 def parser() -> ArgumentParser:
     """The parser of every command; its errors raise UsageError."""
     p = ArgumentParser(prog="python -m sim_core", description="Catch Motion simulation core")
     p.add_argument("--version", action="version", version=__version__)
-    sub = p.add_subparsers(dest="command", required=True, metavar="command")
-    for add in (add_catch, add_eval, add_train, add_stand, add_walk, add_bench):
+    sub = p.add_subparsers(dest="command", metavar="command")
+    for add in COMMANDS.values():
         add(sub)
     for q in sub.choices.values():
         q.add_argument("--json", action="store_true", help="print the result as one JSON line (always done)")
@@ -257,6 +263,8 @@ def main(argv=None) -> int:
     """Run one command (``argv`` without the program name); returns the exit code (0, 1 or 2)."""
     try:
         args = parser().parse_args(argv)
+        if not args.command:
+            raise UsageError(f"give a command: {', '.join(COMMANDS)} (--help lists them)")
         out, code = args.run(args)
     except ValueError as e:                 # UsageError, ThrowError and the checks' ValueErrors
         message = " ".join(str(e).split())

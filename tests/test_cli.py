@@ -257,3 +257,8 @@ def test_a_catch_that_diverged_exits_1(capsys, monkeypatch):
 
 def test_walk_refuses_a_target_with_random_targets(capsys):
     assert "not both" in refused(capsys, "walk", "--random", "3", "--heading", "10")
+
+
+def test_a_missing_command_or_a_conflicting_stand_is_refused(capsys):
+    assert "give a command: catch, eval, train, stand, walk, bench" in refused(capsys)
+    assert "not both" in refused(capsys, "stand", "--survey", "--push", "100", "0")
