@@ -5,7 +5,7 @@ One set of argparse types, throw and config arguments, checks and messages for b
 - ``ArgumentParser``: argparse with its errors raised as ``UsageError`` in the user's words
   ("--seed -1 must be a whole number 0 or more") instead of a usage text and ``SystemExit``.
 - argparse types: ``whole_number(low)``, ``finite_number``, ``positive_number(high, unit)``,
-  ``frame_rate``; a vector is ``nargs=3, type=finite_number``.
+  ``frame_rate``, ``file_name``; a vector is ``nargs=3, type=finite_number``.
 - ``add_throw_args(parser)`` + ``throw_from_args(args) -> ThrowSpec`` (conflicting arguments refused),
   ``read_throw_args(args) -> ThrowArgs`` for callers that also need the aim or the suite throw.
 - ``add_config_args(parser)`` + ``config_from_args(args) -> CatchConfig`` (strategy, fps, f-max,
@@ -34,6 +34,7 @@ import numpy as np
 
 from .config import SCHEDULES, STRATEGIES, CatchConfig, is_number, shown
 from .model import BallSpec
+from .policy import load_policy
 from .throws import TIERS, ThrowSpec, suite_throw
 
 MAX_FPS = 240
@@ -148,6 +149,26 @@ frame_rate = _argtype(_frame_rate, "frame rate")
 """argparse type: the output frame rate, frames/s, a whole number 1-240."""
 
 
+UNSAFE_NAME = '/\\:*?"<>|'
+NOT_A_FILE_NAME = f"is not a usable file name (not empty, not starting with '.', none of {UNSAFE_NAME})"
+
+
+def is_file_name(name) -> bool:
+    """Whether ``name`` (a take or file name) can be used as a file name on every system."""
+    return isinstance(name, str) and bool(name) and not name.startswith(".") and not any(c in name for c in UNSAFE_NAME)
+
+
+def _file_name(text: str) -> str:
+    """``text`` if it is a usable file name; ValueError otherwise."""
+    if not is_file_name(text):
+        raise ValueError(NOT_A_FILE_NAME)
+    return text
+
+
+file_name = _argtype(_file_name, "file name")
+"""argparse type: a take or file name ("--name a/b is not a usable file name (...)")."""
+
+
 # ---- output ---------------------------------------------------------------------------------------
 
 def json_safe(obj):
@@ -257,18 +278,16 @@ def read_throw_args(a: argparse.Namespace, *, default_aim: Aim | None = None) ->
     --release, --arrival and --flight-time; with it, missing parts come from it. UsageError for conflicting
     or missing options and for a throw that cannot be simulated."""
     _check_throw_conflicts(a)
+    aim = None if a.suite_seed is not None or a.velocity is not None else _aim_from_args(a, default_aim)
     try:
         ball = BallSpec(a.mass, a.radius)
         if a.suite_seed is not None:
             index = a.index or 0
             suite = suite_throw(a.suite_seed, index, (a.tier,) if a.tier else TIERS, ball)
             return ThrowArgs(suite.throw, suite_seed=a.suite_seed, index=index, tier=suite.tier)
-        if a.velocity is not None:
+        if aim is None:
             return ThrowArgs(ThrowSpec(tuple(a.release), tuple(a.velocity), ball))
-        aim = _aim_from_args(a, default_aim)
         return ThrowArgs(ThrowSpec.aimed(aim.release, aim.arrival, aim.flight_time, ball), aim=aim)
-    except UsageError:
-        raise
     except ValueError as e:
         raise UsageError(str(e)) from None
 
@@ -320,7 +339,6 @@ def config_from_args(a: argparse.Namespace) -> CatchConfig:
     try:
         config = CatchConfig(strategy=a.strategy, schedule=a.schedule, policy=a.policy, **kw)
         if config.schedule == "policy":
-            from .policy import load_policy
             load_policy(config.policy)
     except ValueError as e:
         raise UsageError(str(e)) from None
@@ -330,7 +348,6 @@ def config_from_args(a: argparse.Namespace) -> CatchConfig:
 # ---- throws files ---------------------------------------------------------------------------------
 
 THROW_KEYS = ("release", "arrival", "flight_time", "velocity", "ball", "name", "seed", "strategy")
-UNSAFE_NAME = '/\\:*?"<>|'
 
 
 @dataclass(frozen=True)
@@ -366,8 +383,8 @@ def _read_item(item: dict, name, k: int, seed: int, strategy: str) -> ThrowItem:
     unknown = sorted(set(item) - set(THROW_KEYS))
     if unknown:
         raise ValueError(f"unknown key {shown(unknown[0])}; the keys are {', '.join(THROW_KEYS)}")
-    if not isinstance(name, str) or not name or name.startswith(".") or any(c in name for c in UNSAFE_NAME):
-        raise ValueError(f"name {shown(name)} is not a usable file name")
+    if not is_file_name(name):
+        raise ValueError(f"name {shown(name)} {NOT_A_FILE_NAME}")
     value = item.get("seed", seed + k)
     try:
         take_seed = whole(value)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pytest
 
+from sim_core import cli_args
 from sim_core.__main__ import main
 from sim_core.cli_args import (Aim, ArgumentParser, UsageError, add_config_args, add_throw_args,
                                check_output_file, config_from_args, json_line, read_throw_args, throw_item,
@@ -129,6 +130,12 @@ def test_the_parser_raises_usage_errors_instead_of_exiting():
         shared_parser().parse_args(["--seed", "-3"])
     with pytest.raises(UsageError, match="^--release: expected 3 arguments$"):
         shared_parser().parse_args(["--release", "1", "2"])
+    names = ArgumentParser(prog="test")
+    names.add_argument("--name", type=cli_args.file_name)
+    assert names.parse_args(["--name", "take_1"]).name == "take_1"
+    for bad in ("a/b", ".hidden", "a:b"):
+        with pytest.raises(UsageError, match=f"^--name {bad} is not a usable file name"):
+            names.parse_args(["--name", bad])
 
 
 @pytest.mark.parametrize("extra, message", [
