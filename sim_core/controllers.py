@@ -133,11 +133,6 @@ def world_torque(kin: Kinematics, torque: np.ndarray, hinges: np.ndarray) -> np.
     return tau
 
 
-def pd_force(kp: float, kd: float, target, current, target_vel, current_vel) -> np.ndarray:
-    """Virtual spring-damper force kp (x* - x) + kd (v* - v): (3,) N (thesis Eqs. 3.6, 3.7)."""
-    return kp * (np.asarray(target) - current) + kd * (np.asarray(target_vel) - current_vel)
-
-
 def orientation_error(q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) rad, world frame, that turns orientation ``q`` into ``q_target`` (wxyz)."""
     q_inv = np.empty(4)

@@ -44,7 +44,6 @@ FORMAT_VERSION = 1
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "rigs" / "policies" / "default.npz"
 DECISION_INTERVAL = 0.040            # s between decisions (5 controller ticks of 8 ms)
 DECIDING = ("ready", "reaching")      # phases in which the policy chooses stay / move on
-STATE_NAMES = ("d_ball", "t_ball", "d_hand", "d_com")
 GREEDY = ("quantile", "argmax")      # deterministic decision rules (see PolicySchedule)
 
 T_CENTRES = np.linspace(0.0, 1.4, 8)      # s, t_ball
