@@ -9,8 +9,6 @@ same result bit for bit.
 
 from __future__ import annotations
 
-import functools
-import json
 import math
 import time
 
@@ -20,65 +18,36 @@ import numpy as np
 from . import __version__
 from .config import CatchConfig
 from .controllers import cross3
-from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
+from .model import BODY_NAMES, rest_frames
 from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, replan, sides_of
 from .policy import policy_schedule
-from .result import PHASES, EpisodeResult
-from .skills import Command, HandTarget, WholeBody, load_gains
+from .result import EpisodeResult
+from .simulation import CONTROL_EVERY, NEVER, Simulation, park_ball, standing_state  # noqa: F401 (re-exported)
+from .skills import Command, HandTarget, load_gains
 from .throws import ThrowSpec
 
-CONTROL_EVERY = 4          # physics steps per controller tick
-SETTLE_SECONDS = 1.5       # standing settle before the first episode (cached per ball)
-FALL_PELVIS_HEIGHT = 0.6   # m
 HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as held
 HOLD_WITHIN = 0.3          # s after contact
 GRIP_DECELERATION = 2600.0  # m/s^2: the grasp breaks (the ball bounces out) if holding it needs more than
                             # this (150 N on a tennis ball, 1.6 kN on a basketball held by the hands)
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 ARRIVED = 0.05             # m, palms this close to their interception targets have arrived
-PEAK_BOUND = 1.5           # the planner issue's contact bounds: peak hand-ball force at most this times F_max,
+PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
 TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s
 IMPACT_TIME = 0.02         # s after contact that count as the impact (the contacts' time constant,
                            # model.GRASP_TIMECONST); the give's own force is the peak after it
 FAILED_REWARD = -20000.0
 
 
-def standing_state(ball: BallSpec, gains: dict | None = None, ready: bool = False
-                   ) -> tuple[np.ndarray, np.ndarray, float]:
-    """qpos, qvel and COM height of the catcher after settling in the standing pose (ball parked);
-    ``ready``: in the ready stance of a catch (``WholeBody``)."""
-    return _standing_state(ball, json.dumps(gains or load_gains(), sort_keys=True), ready)
-
-
-@functools.lru_cache(maxsize=8)
-def _standing_state(ball: BallSpec, gains_json: str, ready: bool) -> tuple[np.ndarray, np.ndarray, float]:
-    model = load_model(ball)
-    data = mujoco.MjData(model)
-    layout = Layout(model)
-    body = WholeBody(model, layout, json.loads(gains_json), ready)
-    data.qpos[layout.qpos] = body.q_stand
-    bend = np.radians(body.gains["stand"]["knee_bend_deg"])
-    data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
-    park_ball(data, layout)
-    mujoco.mj_forward(model, data)
-    for i in range(int(SETTLE_SECONDS / model.opt.timestep)):
-        mujoco.mj_step1(model, data)
-        if i % CONTROL_EVERY == 0:
-            body.step(data, Command())
-        mujoco.mj_step2(model, data)
-    park_ball(data, layout)
-    return data.qpos.copy(), data.qvel.copy(), float(data.subtree_com[layout.pelvis][2])
-
-
-def park_ball(data: mujoco.MjData, layout: Layout) -> None:
-    """Put the ball out of the way, at rest on the floor far behind the catcher."""
-    a, d = layout.ball_qpos, layout.ball_dof
-    data.qpos[a:a + 7] = [0.0, 50.0, 0.2, 1.0, 0.0, 0.0, 0.0]
-    data.qvel[d:d + 6] = 0.0
-
-
 class Episode:
-    """State of one running episode; ``run()`` returns its EpisodeResult. Use ``simulate()``."""
+    """State of one running catch; ``run()`` returns its EpisodeResult. Use ``simulate()``.
+
+    The episode side of ``simulation.Simulation.run``: the plan, the phases and their hand targets, the
+    grasp and the give, the reward's tests and the outcome. ``model``, ``data``, ``layout`` and ``body``
+    are the simulation's.
+    """
+
+    steps = NEVER             # no step limit: ``finished`` ends it (config.max_time among others)
 
     def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None, gains=None):
         self.throw, self.config, self.seed = throw, config, int(seed)
@@ -90,13 +59,9 @@ class Episode:
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
         self.stop_at_reward = False       # training: end as soon as the terminal reward is known
-        self.model = load_model(throw.ball)
-        self.data = mujoco.MjData(self.model)
-        self.layout = L = Layout(self.model)
-        self.body = WholeBody(self.model, L, gains, ready=True)
-        qpos, qvel, com_height = standing_state(throw.ball, gains, ready=True)
-        self.data.qpos[:], self.data.qvel[:] = qpos, qvel
-        self.body.standing_com_height = com_height
+        self.sim = Simulation(throw.ball, gains, ready=True)
+        self.model, self.data, self.layout, self.body = self.sim.model, self.sim.data, self.sim.layout, self.sim.body
+        L = self.layout
         a, d = L.ball_qpos, L.ball_dof
         self.data.qpos[a:a + 3] = throw.release
         self.data.qvel[d:d + 3] = throw.velocity
@@ -113,58 +78,28 @@ class Episode:
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
         self.give = None
-        self.fell_at = None
-        self.fall_reason = ""
         self.held_at = None               # time the ball's speed relative to the hand fell below HOLD_SPEED
         self.dropped = False
-        self.max_external = 0.0
-        self.max_torque_fraction = 0.0
         self.peak_hand_force = 0.0
         self.peak_give_force = 0.0        # the same after the impact (IMPACT_TIME s after contact)
         self.hand_travel = 0.0
         self.arrived = None               # (t, d_ball, d_com) when the hands first reached their targets
         self.passed_at = None             # time the ball was first seen past the interception point
-        self.frames = []
-        self.falls_on = np.zeros(self.model.ngeom, bool)   # geoms that mean a fall when on the floor
-        self.falls_on[L.char_geoms] = True
-        self.falls_on[[L.foot_geom["L"], L.foot_geom["R"]]] = False
         self.grip_force = GRIP_DECELERATION * throw.ball.mass
-        self.ticks = 0
-        self.inverse_limit = 1.0 / self.model.actuator_forcerange[:, 1]      # actuators are the hinges
         self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
-        self.planted, self.slips = {}, []   # stance-foot slip of each step taken (m)
+
+    @property
+    def slips(self) -> list:
+        """Stance-foot slip m of each step taken."""
+        return self.sim.slips
 
     # ---- the loop ---------------------------------------------------------------------------------
 
     def run(self) -> EpisodeResult:
-        """Step until the episode is over. Between controller ticks MuJoCo steps on its own, one step at a
-        time while the ball is near a catching hand or being held (contacts matter then), in one call
-        otherwise; output frames are recorded at the step nearest each frame time."""
-        m, d, cfg = self.model, self.data, self.config
+        """Simulate until the episode is over (``simulation.Simulation.run``, output frames at
+        ``config.fps``); the ball near a catching hand or just caught is stepped singly (``watching``)."""
         wall = time.perf_counter()
-        frame_step = lambda f: int(round(f / cfg.fps / m.opt.timestep))   # noqa: E731
-        next_frame, step, close = 0, 0, False
-        next_record = frame_step(0)
-        while True:
-            if step == next_record:
-                self.record()
-                next_frame += 1
-                next_record = frame_step(next_frame)
-            if step % CONTROL_EVERY == 0:
-                if self.finished(d.time):
-                    break
-                mujoco.mj_step1(m, d)
-                self.control(d.time)
-                mujoco.mj_step2(m, d)
-                step += 1
-                self.after_step()
-                close = self.watching()        # once a tick: the ball moves a few cm in 8 ms
-                continue
-            chunk = 1 if close else min(CONTROL_EVERY - step % CONTROL_EVERY, next_record - step)
-            mujoco.mj_step(m, d, chunk)
-            step += chunk
-            if chunk == 1:
-                self.after_step()
+        self.sim.run(self, self.config.fps)
         return self.result(time.perf_counter() - wall)
 
     def watching(self) -> bool:
@@ -176,14 +111,19 @@ class Episode:
         gap = self.data.xpos[self.hand_bodies] - self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
         return bool(np.min(np.einsum("ij,ij->i", gap, gap)) < 0.25)     # within 0.5 m
 
-    def finished(self, t: float) -> bool:
+    def finished(self, step: int) -> bool:
+        """Whether the episode is over, decided at controller ticks: the time is up, the reward is known
+        (training), 0.5 s after a fall, ``config.hold`` s after contact, or the ball gone past and low."""
+        if step % CONTROL_EVERY:
+            return False
+        t = self.data.time
         if t >= self.config.max_time:
             return True
         if self.stop_at_reward and (self.arrived is not None or self.contact_time is not None
                                     or self.passed_at is not None):
             return True
-        if self.fell_at is not None:
-            return t >= self.fell_at + 0.5
+        if self.sim.fell_at is not None:
+            return t >= self.sim.fell_at + 0.5
         if self.contact_time is not None:
             return t >= self.contact_time + self.config.hold
         ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
@@ -192,57 +132,65 @@ class Episode:
         return past and ball[2] < 0.5
 
     def control(self, t: float) -> None:
-        """One controller tick: phase decisions, then the skills' torques."""
-        d = self.data
+        """One controller tick: the phase decisions and the body's Command, then the simulation's tick."""
         command = Command()
-        if self.plan.step is not None and t >= self.reaction:
+        if t >= self.reaction:
+            self.move_body(t, command)
+            if self.sides and self.give is None:
+                self.before_contact(t, command)
+            elif self.sides:
+                self.follow_give(t, command)
+        self.sim.tick(command)
+
+    def move_body(self, t: float, command: Command) -> None:
+        """The plan's lunge step or walk to the standing point, into ``command``."""
+        if self.plan.step is not None:
             command.step_to = self.plan.step
             command.com = self.plan.interception_com
-        if self.plan.walk_to is not None and t >= self.reaction:
+        if self.plan.walk_to is not None:
             command.walk_to, command.hurry = self.walk_target(), True
             command.speed = self.walk_pace(t, command.walk_to)
-        if self.sides and t >= self.reaction:
-            if self.give is None:
-                t_ball = self.plan.interception_time - t
-                d_hand, d_ball, d_com = self.distances()
-                if self.meet is None:          # the reward's tests end where the catching phase begins
-                    if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
-                        self.arrived = (t, d_ball, d_com)
-                    if self.passed_at is None and self.ball_passed(t, d_ball):
-                        self.passed_at = t
-                full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
-                if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com,
-                                                                                 **full):
-                    self.enter(next_phase(self.phase), t)
-                if self.phase == "adapting" and self.meet is None:
-                    self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t, self.config)
-                if self.phase == "adapting" and self.almost_touching():
-                    self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"],
-                                           self.catch["meet_fraction"])
-                    self.meet_state = (t, d_ball, d_com)
-                    self.enter("catching", t)
-                shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
-                command.com_gains = self.phase_gains[self.phase]["com"]
-                kp, kd = self.phase_gains[self.phase]["hand"]
-                for s in self.sides:
-                    normal = self.plan.normals[s] if self.phase != "ready" else None
-                    goal = hand_goal(self.phase, s, self.plan, d.subtree_com[self.layout.pelvis])
-                    command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
-            else:
-                command.com_gains = self.phase_gains["catching"]["com"]
-                kp, kd = self.phase_gains["catching"]["hand"]
-                pos, vel = self.give.target(t - self.contact_time)
-                offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
-                for s in self.sides:
-                    command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
-        self.body.step(d, command)
-        self.body.track_slip(d, self.planted, self.slips)
-        self.measure()
-        self.ticks += 1
-        if self.fell_at is None and self.ticks % 2 == 0:       # every 16 ms
-            reason = self.fall_check()
-            if reason:
-                self.fell_at, self.fall_reason = t, reason
+
+    def before_contact(self, t: float, command: Command) -> None:
+        """Before the ball touches: the reward's tests, the phase changes, then the hands' targets."""
+        t_ball = self.plan.interception_time - t
+        d_hand, d_ball, d_com = self.distances()
+        if self.meet is None:          # the reward's tests end where the catching phase begins
+            if self.arrived is None and d_hand < ARRIVED and t_ball > 0:
+                self.arrived = (t, d_ball, d_com)
+            if self.passed_at is None and self.ball_passed(t, d_ball):
+                self.passed_at = t
+        full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
+        if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
+            self.enter(next_phase(self.phase), t)
+        if self.phase == "adapting" and self.meet is None:
+            self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t, self.config)
+        if self.phase == "adapting" and self.almost_touching():
+            self.meet = Meet.begin(t, self.ball_velocity(), self.catch["meet_lead"], self.catch["meet_fraction"])
+            self.meet_state = (t, d_ball, d_com)
+            self.enter("catching", t)
+        self.aim_hands(t, command)
+
+    def aim_hands(self, t: float, command: Command) -> None:
+        """The hands' targets of the present phase before contact (``planner.hand_goal``), moved along
+        the ball's path during a meet."""
+        shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
+        command.com_gains = self.phase_gains[self.phase]["com"]
+        kp, kd = self.phase_gains[self.phase]["hand"]
+        com = self.data.subtree_com[self.layout.pelvis]
+        for s in self.sides:
+            normal = self.plan.normals[s] if self.phase != "ready" else None
+            goal = hand_goal(self.phase, s, self.plan, com)
+            command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
+
+    def follow_give(self, t: float, command: Command) -> None:
+        """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
+        command.com_gains = self.phase_gains["catching"]["com"]
+        kp, kd = self.phase_gains["catching"]["hand"]
+        pos, vel = self.give.target(t - self.contact_time)
+        offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
+        for s in self.sides:
+            command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
 
     def walk_target(self) -> np.ndarray:
         """Where a walking catch walks to (2,) m: its standing point until the ball touches, then where its
@@ -411,40 +359,16 @@ class Episode:
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_XBODY, body, vel, 0)
         return vel[3:] + cross3(vel[:3], point - self.data.xpos[body])
 
-    def fall_check(self) -> str:
-        """Why the character has fallen ("" if it has not): pelvis too low or a non-foot body on the floor."""
-        d, L = self.data, self.layout
-        if d.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
-            return "the pelvis dropped below 0.6 m"
-        floor = L.floor_geom
-        for a, b in d.contact.geom[:d.ncon].tolist():
-            other = b if a == floor else a if b == floor else -1
-            if other >= 0 and self.falls_on[other]:
-                return f"the {self.model.geom(other).name} touched the ground"
-        return ""
-
-    def measure(self) -> None:
-        """Honesty bookkeeping: external forces on the character (must stay 0) and torque use."""
-        d = self.data
-        # the ball carries no applied force either, so the whole arrays can be checked
-        if d.xfrc_applied.any() or d.qfrc_applied.any():
-            external = max(float(np.abs(d.xfrc_applied).max()), float(np.abs(d.qfrc_applied).max()))
-            self.max_external = max(self.max_external, external)
-        fraction = float(np.max(np.abs(d.actuator_force) * self.inverse_limit))
-        self.max_torque_fraction = max(self.max_torque_fraction, fraction)
-
-    def record(self) -> None:
-        d, L = self.data, self.layout
-        self.frames.append((d.time, d.xpos[L.bodies].copy(), d.xquat[L.bodies].copy(),
-                            d.qpos[L.ball_qpos:L.ball_qpos + 3].copy(), PHASES.index(self.phase)))
-
     # ---- outcome ---------------------------------------------------------------------------------
 
     def outcome(self) -> tuple[str, str]:
+        """(outcome, reason): one of result.OUTCOMES and why."""
+        if self.sim.diverged_at is not None:
+            return "fell", self.sim.diverged_reason
         if self.plan.declined:
             return "declined", self.plan.reason
-        if self.fell_at is not None:
-            return "fell", self.fall_reason
+        if self.sim.fell_at is not None:
+            return "fell", self.sim.fall_reason
         if self.contact_time is None:
             return "missed", "the hands never touched the ball"
         if self.dropped:
@@ -456,7 +380,7 @@ class Episode:
         return "caught", ""
 
     def result(self, wall_seconds: float) -> EpisodeResult:
-        times, pos, quat, ball, phase = (np.array(x) for x in zip(*self.frames))
+        times, pos, quat, ball, phase = self.sim.frame_arrays()
         rest_pos, rest_quat = rest_frames(self.model)
         outcome, reason = self.outcome()
         log = self.phase_log + [[None, float(self.data.time)]]
@@ -465,8 +389,8 @@ class Episode:
         give = self.give.distance if self.give else None
         caught = outcome == "caught"
         diagnostics = {
-            "max_external_force": self.max_external,
-            "max_torque_fraction": round(self.max_torque_fraction, 4),
+            "max_external_force": self.sim.max_external,
+            "max_torque_fraction": round(self.sim.max_torque_fraction, 4),
             "peak_hand_force": round(self.peak_hand_force, 3),
             "peak_give_force": round(self.peak_give_force, 3),
             "f_max": self.config.f_max,
@@ -481,9 +405,11 @@ class Episode:
             "sim_seconds": round(float(self.data.time), 4),
             "wall_seconds": round(wall_seconds, 4),
         }
+        if self.sim.diverged_at is not None:
+            diagnostics["diverged"] = True
         return EpisodeResult(
             fps=self.config.fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat,
-            rest_pos=rest_pos, rest_quat=rest_quat, ball_pos=ball, phase=phase.astype(np.uint8),
+            rest_pos=rest_pos, rest_quat=rest_quat, ball_pos=ball, phase=phase,
             outcome=outcome, strategy=self.plan.strategy, reason=reason,
             catch_time=None if self.contact_time is None else round(float(self.contact_time), 4),
             interception_point=np.asarray(self.plan.interception_point, float),

@@ -88,7 +88,7 @@ class EpisodeResult:
             "throw": self.throw,
         }
         d.update(self.diagnostics)
-        return d
+        return finite(d)
 
     def save(self, path) -> Path:
         """Write ``path`` (.npz, no pickle). Returns the path written."""
@@ -124,6 +124,18 @@ def jsonable(o):
     if isinstance(o, np.ndarray):
         return o.tolist()
     raise TypeError(f"not JSON serialisable: {type(o)}")
+
+
+def finite(o):
+    """``o`` (a JSON-like object) with every non-finite float (NaN, Infinity) replaced by None, at any depth:
+    JSON has no such numbers."""
+    if isinstance(o, dict):
+        return {k: finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [finite(v) for v in o]
+    if isinstance(o, (float, np.floating)) and not math.isfinite(o):
+        return None
+    return o
 
 
 def _list(a) -> list | None:

@@ -1,4 +1,4 @@
-"""Walk-to-point episodes and their evaluation (thesis 3.3, issue "locomotion").
+"""Walk-to-point episodes and their evaluation (thesis 3.3).
 
 ``walk_to(target, heading)`` starts from the settled standing pose, walks, slows and stands again at the
 target; the result is an EpisodeResult (so a walk bakes like a catch) whose diagnostics hold the walk
@@ -15,14 +15,19 @@ import mujoco
 import numpy as np
 
 from . import __version__
-from .episode import CONTROL_EVERY, FALL_PELVIS_HEIGHT, park_ball, standing_state
-from .model import BODY_NAMES, BallSpec, Layout, load_model, rest_frames
+from .model import BODY_NAMES, BallSpec, rest_frames
 from .result import EpisodeResult
-from .skills import Command, WholeBody, load_gains
+from .simulation import CONTROL_EVERY, Simulation, park_ball
+from .skills import Command, load_gains
 
 ARRIVED = 0.10     # m, within this of the target and standing still counts as arrived
 NEAR = 0.12        # m, a hurried walk this near its target is where a catcher can reach from
+STILL = 0.05       # m/s, a COM slower than this in double stance stands still
+STAY = 1.0         # s, a walk ends this long after it arrived (and stayed)
 WALK_TIME = 20.0   # s, a walk not at rest on its target by then has not arrived
+LONGEST = 600.0    # s, the longest walk or stand simulated
+STAND_AT = (0.0, -0.08)   # m, the target of a stand: where the settled pose stands
+FARTHEST = 20.0    # m, the farthest walk target
 
 
 def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_TIME, fps: float = 30.0,
@@ -35,104 +40,122 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
+    Raises ValueError, in plain words, for a target, heading, push or max_time that cannot be simulated.
     """
-    standing = target is None
-    target = np.asarray([0.0, -0.08] if standing else target, float)
-    if target.shape != (2,) or not np.all(np.isfinite(target)):
-        raise ValueError(f"walk target {target} must be 2 finite numbers (x, y) m")
-    if np.linalg.norm(target) > 20.0:
-        raise ValueError(f"walk target {target.tolist()} m is more than 20 m away")
-    ball = BallSpec()
-    gains = gains or load_gains()
-    model = load_model(ball)
-    data = mujoco.MjData(model)
-    L = Layout(model)
-    body = WholeBody(model, L, gains, ready=hurry)
-    qpos, qvel, height = standing_state(ball, gains, ready=hurry)
-    data.qpos[:], data.qvel[:] = qpos, qvel
-    park_ball(data, L)
-    body.standing_com_height = height
-    mujoco.mj_forward(model, data)
-    heading = None if heading_deg is None else math.radians(heading_deg)
-    command = Command(walk_to=None if standing else target, heading=heading, hurry=hurry)
-    torso = L.model_body("torso")
-    frames, slips, external, torque = [], [], 0.0, 0.0
-    planted = {}
-    arrived_at, fell = None, ""
-    near_at, overshoot = None, 0.0
+    walk = Walk(target, heading_deg, max_time=max_time, gains=gains, push=push, hurry=hurry)
     wall = time.perf_counter()
-    n_steps = int(max_time / model.opt.timestep)
-    every = max(1, int(round(1.0 / (fps * model.opt.timestep))))
-    dt = model.opt.timestep
-    i = 0
-    while i < n_steps:
-        if i % every == 0:
-            frames.append((data.time, data.xpos[L.bodies].copy(), data.xquat[L.bodies].copy()))
-        if push is not None:
-            force, start, duration = push
-            data.xfrc_applied[torso, :3] = force if start <= data.time < start + duration else 0.0
-        if i % CONTROL_EVERY:      # no controller tick: MuJoCo steps on its own up to the next tick or frame
-            chunk = 1 if push is not None else min(CONTROL_EVERY - i % CONTROL_EVERY, every - i % every,
-                                                   n_steps - i)
-            if not standing and arrived_at is not None and data.time + (chunk + 0.5) * dt > arrived_at + 1.0:
-                chunk = 1          # the walk may end within these steps: step singly to stop where it ends
-            mujoco.mj_step(model, data, chunk)
-            i += chunk
-        else:
-            mujoco.mj_step1(model, data)
-            body.step(data, command)
-            external = max(external, _external(data, L, torso if push is not None else None))
-            torque = max(torque, float((np.abs(data.actuator_force[L.act_rows]) / L.torque_limit).max()))
-            body.track_slip(data, planted, slips)
-            if data.xpos[L.pelvis, 2] < FALL_PELVIS_HEIGHT:
-                fell = "the pelvis dropped below 0.6 m"
-            cx, cy = data.subtree_com[L.pelvis, :2].tolist()
-            off = math.hypot(cx - target[0], cy - target[1])
-            close = off < ARRIVED
-            if near_at is None and off < NEAR:
-                near_at = float(data.time)
-            if near_at is not None:
-                overshoot = max(overshoot, off)
-            still = body.stepper.state == "double" and math.hypot(*data.subtree_linvel[L.pelvis, :2].tolist()) < 0.05
-            if arrived_at is None and close and still:
-                arrived_at = float(data.time)
-            elif not (close and still):
-                arrived_at = None
-            mujoco.mj_step2(model, data)
-            i += 1
-        if fell or (not standing and arrived_at is not None and data.time > arrived_at + 1.0):
-            break
-    com = data.subtree_com[L.pelvis]
-    yaw_err = 0.0 if heading is None else math.degrees(
-        (heading - body.yaw(data) + math.pi) % (2 * math.pi) - math.pi)
-    times, pos, quat = (np.array(x) for x in zip(*frames))
-    rest_pos, rest_quat = rest_frames(model)
-    diagnostics = {
-        "fell": bool(fell), "position_error": round(float(np.linalg.norm(com[:2] - target)), 4),
-        "heading_error_deg": round(abs(yaw_err), 2),
-        "time_to_arrive": arrived_at, "mean_stance_slip": round(float(np.mean(slips)) if slips else 0.0, 5),
-        "steps": body.stepper.steps, "max_external_force": external, "max_torque_fraction": round(torque, 4),
-        "push_force": None if push is None else float(np.linalg.norm(push[0])),
-        "time_near": near_at, "overshoot": round(overshoot, 4),
-        "sim_seconds": round(float(data.time), 4), "wall_seconds": round(time.perf_counter() - wall, 4),
-    }
-    outcome = "fell" if fell else "stood" if standing else "arrived" if arrived_at is not None else "not arrived"
-    return EpisodeResult(
-        fps=fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat, rest_pos=rest_pos,
-        rest_quat=rest_quat, ball_pos=np.tile(data.qpos[L.ball_qpos:L.ball_qpos + 3], (len(times), 1)),
-        phase=np.zeros(len(times), np.uint8), outcome=outcome, strategy="walk", reason=fell,
-        interception_com=np.array([*target, 0.0]), diagnostics=diagnostics,
-        throw={"walk_to": target.tolist(), "heading_deg": heading_deg}, policy="walk", version=__version__)
+    walk.sim.run(walk, fps)
+    return walk.result(fps, time.perf_counter() - wall)
 
 
-def _external(data, L, pushed_body) -> float:
-    """Largest external force/torque on the character, leaving out the test push on ``pushed_body``."""
-    if pushed_body is None and not data.xfrc_applied.any() and not data.qfrc_applied.any():
-        return 0.0                       # the usual case, without a push: nothing applied anywhere
-    xfrc = data.xfrc_applied[L.bodies].copy()
-    if pushed_body is not None:
-        xfrc[list(L.bodies).index(pushed_body)] = 0.0
-    return max(float(np.abs(xfrc).max()), float(np.abs(data.qfrc_applied).max()))
+def _checked_push(push) -> tuple | None:
+    """``push`` as (force (3,) N, start s, duration s), or ValueError in plain words."""
+    if push is None:
+        return None
+    try:
+        force, start, duration = push
+        force, start, duration = np.asarray(force, float), float(start), float(duration)
+    except (TypeError, ValueError):
+        raise ValueError("a push must be (force x, y, z in N, start s, duration s)") from None
+    if force.shape != (3,) or not (np.all(np.isfinite(force)) and math.isfinite(start) and math.isfinite(duration)):
+        raise ValueError(f"push {force.tolist()} N from {start} s for {duration} s must be finite numbers")
+    return force, start, duration
+
+
+class Walk:
+    """The walk side of ``simulation.Simulation.run`` (see ``walk_to``): one Command throughout, the
+    arrival and nearness bookkeeping, and the result."""
+
+    phase = "ready"
+
+    def __init__(self, target, heading_deg, *, max_time: float, gains: dict | None, push, hurry: bool):
+        self.standing = target is None
+        self.target = np.asarray(STAND_AT if self.standing else target, float)
+        if self.target.shape != (2,) or not np.all(np.isfinite(self.target)):
+            raise ValueError(f"walk target {self.target} must be 2 finite numbers (x, y) m")
+        if np.linalg.norm(self.target) > FARTHEST:
+            raise ValueError(f"walk target {self.target.tolist()} m is more than {FARTHEST:g} m away")
+        if heading_deg is not None and not math.isfinite(heading_deg):
+            raise ValueError(f"heading {heading_deg} deg must be a finite number")
+        if not (isinstance(max_time, (int, float)) and 0.0 < max_time <= LONGEST):
+            raise ValueError(f"walk time {max_time} s must be more than 0 and at most {LONGEST:g} s")
+        self.heading_deg, self.push = heading_deg, _checked_push(push)
+        self.sim = Simulation(BallSpec(), gains or load_gains(), ready=hurry)
+        park_ball(self.sim.data, self.sim.layout)
+        mujoco.mj_forward(self.sim.model, self.sim.data)
+        self.sim.push = self.push
+        self.heading = None if heading_deg is None else math.radians(heading_deg)
+        self.command = Command(walk_to=None if self.standing else self.target, heading=self.heading, hurry=hurry)
+        self.steps = int(max_time / self.sim.model.opt.timestep)
+        self.arrived_at, self.near_at, self.overshoot = None, None, 0.0
+
+    def control(self, t: float) -> None:
+        """One controller tick: the walk's Command, then the arrival and nearness bookkeeping."""
+        sim = self.sim
+        sim.tick(self.command)
+        d, L = sim.data, sim.layout
+        cx, cy = d.subtree_com[L.pelvis, :2].tolist()
+        off = math.hypot(cx - self.target[0], cy - self.target[1])
+        close = off < ARRIVED
+        if self.near_at is None and off < NEAR:
+            self.near_at = float(d.time)
+        if self.near_at is not None:
+            self.overshoot = max(self.overshoot, off)
+        still = sim.body.stepper.state == "double" and math.hypot(*d.subtree_linvel[L.pelvis, :2].tolist()) < STILL
+        if self.arrived_at is None and close and still:
+            self.arrived_at = float(d.time)
+        elif not (close and still):
+            self.arrived_at = None
+
+    def after_step(self) -> None:
+        pass
+
+    def ends_at(self) -> float | None:
+        """The time s the walk ends, having arrived and stayed STAY s (None: not arrived, or a stand)."""
+        return None if self.standing or self.arrived_at is None else self.arrived_at + STAY
+
+    def watching(self) -> bool:
+        """Step singly when the walk may end before the next tick, its stay over."""
+        end, dt = self.ends_at(), self.sim.model.opt.timestep
+        return end is not None and self.sim.data.time + (CONTROL_EVERY + 0.5) * dt > end
+
+    def finished(self, step: int) -> bool:
+        """Whether the walk is over (besides its time, ``steps``): it fell, or it arrived and stayed."""
+        end = self.ends_at()
+        return self.sim.fell_at is not None or (end is not None and self.sim.data.time > end)
+
+    def result(self, fps: float, wall_seconds: float) -> EpisodeResult:
+        """The walk's EpisodeResult (see ``walk_to``)."""
+        sim = self.sim
+        d, L, target = sim.data, sim.layout, self.target
+        fell = sim.diverged_reason or sim.fall_reason
+        com = d.subtree_com[L.pelvis]
+        yaw_err = 0.0 if self.heading is None else math.degrees(
+            (self.heading - sim.body.yaw(d) + math.pi) % (2 * math.pi) - math.pi)
+        times, pos, quat, ball, _ = sim.frame_arrays()
+        rest_pos, rest_quat = rest_frames(sim.model)
+        slips = sim.slips
+        diagnostics = {
+            "fell": bool(fell), "position_error": round(float(np.linalg.norm(com[:2] - target)), 4),
+            "heading_error_deg": round(abs(yaw_err), 2),
+            "time_to_arrive": self.arrived_at,
+            "mean_stance_slip": round(float(np.mean(slips)) if slips else 0.0, 5),
+            "steps": sim.body.stepper.steps, "max_external_force": sim.max_external,
+            "max_torque_fraction": round(sim.max_torque_fraction, 4),
+            "push_force": None if self.push is None else float(np.linalg.norm(self.push[0])),
+            "time_near": self.near_at, "overshoot": round(self.overshoot, 4),
+            "sim_seconds": round(float(d.time), 4), "wall_seconds": round(wall_seconds, 4),
+        }
+        if sim.diverged_at is not None:
+            diagnostics["diverged"] = True
+        outcome = ("fell" if fell else "stood" if self.standing else
+                   "arrived" if self.arrived_at is not None else "not arrived")
+        return EpisodeResult(
+            fps=fps, times=times, body_names=BODY_NAMES, body_pos=pos, body_quat=quat, rest_pos=rest_pos,
+            rest_quat=rest_quat, ball_pos=ball, phase=np.zeros(len(times), np.uint8), outcome=outcome,
+            strategy="walk", reason=fell, interception_com=np.array([*target, 0.0]), diagnostics=diagnostics,
+            throw={"walk_to": target.tolist(), "heading_deg": self.heading_deg}, policy="walk",
+            version=__version__)
 
 
 def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float = 2.5,

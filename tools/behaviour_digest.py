@@ -28,10 +28,13 @@ from sim_core.evaluate import evaluate  # noqa: E402
 from sim_core.throws import episode_seed, suite_throw  # noqa: E402
 from sim_core.walking import catch_walk_targets, evaluate_walks, random_targets, walk_to  # noqa: E402
 
+WALL_CLOCK = ("wall", "realtime_factor")   # parts of the names of fields that depend on the wall clock
+
+
 def without_wall(o):
     """``o`` (a JSON-like object) with every wall-clock field removed, at any depth."""
     if isinstance(o, dict):
-        return {k: without_wall(v) for k, v in o.items() if "wall" not in k}
+        return {k: without_wall(v) for k, v in o.items() if not any(w in k for w in WALL_CLOCK)}
     if isinstance(o, list):
         return [without_wall(v) for v in o]
     return o

@@ -1,0 +1,99 @@
+"""The one simulation loop (sim_core/simulation.py): frames, the fall rule and divergence, for catches,
+walks and stands alike."""
+
+import json
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from sim_core.config import CatchConfig
+from sim_core.episode import Episode
+from sim_core.model import BallSpec
+from sim_core.result import EpisodeResult
+from sim_core.simulation import FALL_PELVIS_HEIGHT, Simulation, standing_state
+from sim_core.skills import load_gains
+from sim_core.throws import ThrowSpec
+from sim_core.walking import LONGEST, walk_to
+
+THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
+
+
+def test_a_walk_records_its_frames_at_the_output_rate():
+    """Frames are taken at the physics step nearest each multiple of 1 / fps, for walks as for catches
+    (30 fps is not a whole number of 2 ms steps: one frame every 17 steps would play 2 % slow)."""
+    r = walk_to(None, max_time=2.0, fps=30.0)
+    assert r.n_frames == 61
+    assert np.abs(r.times - np.arange(61) / 30.0).max() <= 0.001 + 1e-9      # s, half a step
+    assert r.times[-1] == pytest.approx(2.0)
+
+
+def test_a_stand_pushed_with_a_billion_newtons_is_reported_as_diverged(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                                # MuJoCo writes its warning to MUJOCO_LOG.TXT
+    r = walk_to(None, push=(np.array([1e9, 0.0, 0.0]), 0.5, 0.2), max_time=2.0)
+    assert r.outcome == "fell" and r.outcome != "stood"
+    assert r.diagnostics["fell"] is True and r.diagnostics["diverged"] is True
+    assert r.reason.startswith("the simulation diverged at t = 0.5")
+    assert r.diagnostics["sim_seconds"] < 0.6                   # it ended at once
+    json.dumps(r.summary(), allow_nan=False)                   # valid JSON
+
+
+@pytest.mark.parametrize("kwargs", [
+    {"push": (np.array([math.nan, 0.0, 0.0]), 0.5, 0.2)}, {"push": (np.array([0.0, 0.0, 0.0]), math.inf, 0.2)},
+    {"push": (1.0, 2.0)}, {"max_time": math.nan}, {"max_time": math.inf}, {"max_time": LONGEST + 1.0},
+    {"max_time": -1.0}, {"heading_deg": math.nan}],
+    ids=["nan-push", "inf-start", "short-push", "nan-time", "inf-time", "too-long", "negative-time", "nan-heading"])
+def test_walk_to_refuses_what_it_cannot_simulate_in_plain_words(kwargs):
+    with pytest.raises(ValueError, match="push|walk time|heading"):
+        walk_to(None, **kwargs)
+
+
+def test_a_catch_whose_state_turns_non_finite_is_a_fall_reported_as_divergence(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                                # MuJoCo writes its warning to MUJOCO_LOG.TXT
+    episode = Episode(THROW, CatchConfig(), seed=0)
+    control = episode.control
+
+    def control_then_break(t):
+        control(t)
+        if t > 0.3:
+            episode.data.qvel[0] = math.nan
+
+    episode.control = control_then_break
+    r = episode.run()
+    assert r.outcome == "fell" and r.diagnostics["diverged"] is True
+    assert r.reason.startswith("the simulation diverged at t = 0.3") and "non-finite" in r.reason
+    assert r.diagnostics["sim_seconds"] < 0.35
+    assert np.all(np.isfinite(r.body_pos))                      # frames stop before the bad state
+    json.dumps(r.summary(), allow_nan=False)
+
+
+def test_a_summary_never_holds_nan_or_infinity():
+    r = walk_to(None, max_time=0.2)
+    r.diagnostics.update(peak=math.nan, far=math.inf, nested={"x": [1.0, -math.inf]})
+    s = r.summary()
+    assert s["peak"] is None and s["far"] is None and s["nested"] == {"x": [1.0, None]}
+    json.dumps(s, allow_nan=False)
+    assert isinstance(r, EpisodeResult)
+
+
+def _sim_in_pose(pelvis_height: float, roll: float = 0.0) -> Simulation:
+    """A Simulation of the rest pose with the pelvis at ``pelvis_height`` m, rolled ``roll`` rad about Y."""
+    sim = Simulation(BallSpec(), load_gains(), ready=False, settled=False)
+    sim.data.qpos[2] = pelvis_height
+    sim.data.qpos[3:7] = [math.cos(roll / 2), 0.0, math.sin(roll / 2), 0.0]
+    mujoco.mj_forward(sim.model, sim.data)
+    return sim
+
+
+def test_one_fall_rule_the_pelvis_low_or_a_body_other_than_the_feet_on_the_ground():
+    assert _sim_in_pose(0.93).fall_check() == ""
+    assert _sim_in_pose(FALL_PELVIS_HEIGHT - 0.05).fall_check() == f"the pelvis dropped below {FALL_PELVIS_HEIGHT} m"
+    headstand = _sim_in_pose(0.75, roll=math.pi)          # upside down, the pelvis still above 0.6 m
+    assert headstand.fall_check() == "the head touched the ground"
+
+
+def test_the_standing_state_is_settled_and_cached():
+    first = standing_state(BallSpec())
+    assert standing_state(BallSpec()) is first
+    assert 0.9 < first[2] < 1.05                                 # m, COM height
