@@ -23,10 +23,9 @@ from .evaluate import evaluate, print_progress
 from .model import BallSpec, load_model
 from .policy import load_policy
 from .throws import TIERS, ThrowSpec
-from .walking import evaluate_walks, push_survey, walk_to
+from .walking import LONGEST, evaluate_walks, push_survey, walk_to
 
-MAX_STAND_SECONDS = 600.0   # s: the longest stand simulated
-MAX_JOBS = 64               # worker processes of eval
+MAX_JOBS = 64   # worker processes of eval
 
 
 def log(msg: str) -> None:
@@ -35,9 +34,10 @@ def log(msg: str) -> None:
 
 
 def motion_json(r) -> tuple[dict, int]:
-    """The stand/walk JSON object of ``r`` (a walking.walk_to result) and the exit code: a simulation
-    that diverged is reported as a fall with ``diverged`` true and exit code 1."""
-    out = {"outcome": r.outcome, **r.diagnostics}
+    """The stand/walk JSON object of ``r`` (a walking.walk_to result: its outcome, the reason of a fall and
+    the diagnostics) and the exit code: a simulation that diverged is a fall with ``diverged`` true and
+    exit code 1."""
+    out = {"outcome": r.outcome, "reason": r.reason, **r.diagnostics}
     if out.get("diverged"):
         out["outcome"], out["fell"] = "fell", True
         return out, 1
@@ -129,9 +129,9 @@ def cmd_train(a) -> tuple[dict, int]:
 def add_stand(sub) -> None:
     """``stand``: balance, optionally pushed."""
     s = sub.add_parser("stand", help="stand still (optionally pushed) and report balance")
-    s.add_argument("--seconds", type=positive_number(MAX_STAND_SECONDS, "s"), default=10.0, help="s to stand")
+    s.add_argument("--seconds", type=positive_number(LONGEST, "s"), default=10.0, help="s to stand")
     s.add_argument("--push", nargs=2, type=finite_number, metavar=("FX", "FY"), help="push at the torso, N, at 0.5 s")
-    s.add_argument("--duration", type=positive_number(MAX_STAND_SECONDS, "s"), default=0.2, help="push duration, s")
+    s.add_argument("--duration", type=positive_number(LONGEST, "s"), default=0.2, help="push duration, s")
     s.add_argument("--survey", action="store_true", help="largest push survived in four directions")
     s.set_defaults(run=cmd_stand)
 

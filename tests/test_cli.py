@@ -236,8 +236,9 @@ def test_refused_commands_exit_2_quickly_with_one_line(argv):
 class Stub:
     """A stand of walking.walk_to, or a catch of episode.simulate, as far as the command line reads it."""
 
-    def __init__(self, outcome: str, **diagnostics):
-        self.outcome, self.diagnostics = outcome, {"fell": outcome == "fell", **diagnostics}
+    def __init__(self, outcome: str, reason: str = "", **diagnostics):
+        self.outcome, self.reason = outcome, reason
+        self.diagnostics = {"fell": outcome == "fell", **diagnostics}
 
     def summary(self) -> dict:
         return {"outcome": self.outcome, **self.diagnostics}
@@ -245,14 +246,14 @@ class Stub:
 
 def test_a_stand_that_diverged_is_a_fall_with_exit_1(capsys, monkeypatch):
     import sim_core.__main__ as cli
-    monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=True, push_force=math.nan,
-                                                              reason="the simulation diverged"))
+    monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", "the simulation diverged", diverged=True,
+                                                              push_force=math.nan))
     code, out, _ = run_main(capsys, "stand", "--push", "1e9", "0")
     assert code == 1 and out["outcome"] == "fell" and out["fell"] and out["diverged"]
-    assert out["push_force"] is None                        # strict JSON: no NaN
+    assert out["push_force"] is None and out["reason"] == "the simulation diverged"     # strict JSON: no NaN
     monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=False))
-    assert run_main(capsys, "stand", "--seconds", "1")[:2] == (0, {"outcome": "stood", "fell": False,
-                                                                   "diverged": False})
+    assert run_main(capsys, "stand", "--seconds", "1")[:2] == (0, {"outcome": "stood", "reason": "",
+                                                                   "fell": False, "diverged": False})
 
 
 def test_a_catch_that_diverged_exits_1(capsys, monkeypatch):
@@ -269,3 +270,8 @@ def test_walk_refuses_a_target_with_random_targets(capsys):
 def test_a_missing_command_or_a_conflicting_stand_is_refused(capsys):
     assert "give a command: catch, eval, train, stand, walk, bench" in refused(capsys)
     assert "not both" in refused(capsys, "stand", "--survey", "--push", "100", "0")
+
+
+def test_a_huge_push_is_not_reported_as_standing(capsys):
+    code, out, _ = run_main(capsys, "stand", "--seconds", "1", "--push", "1e9", "0")
+    assert code == 1 and out["outcome"] == "fell" and out["diverged"] and "diverged" in out["reason"]
