@@ -272,6 +272,7 @@ def test_a_missing_command_or_a_conflicting_stand_is_refused(capsys):
     assert "not both" in refused(capsys, "stand", "--survey", "--push", "100", "0")
 
 
-def test_a_huge_push_is_not_reported_as_standing(capsys):
+def test_a_huge_push_is_not_reported_as_standing(capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)                     # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     code, out, _ = run_main(capsys, "stand", "--seconds", "1", "--push", "1e9", "0")
     assert code == 1 and out["outcome"] == "fell" and out["diverged"] and "diverged" in out["reason"]
