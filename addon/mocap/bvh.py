@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .metrics import MIN_CATCH_FRAMES
+
 # Y-up BVH (forward -Z, up Y) to Blender's Z-up frame, the importer's default axes.
 YUP_TO_ZUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 UNIT_PRESETS = {"CMU": 0.056444, "METRES": 1.0, "CENTIMETRES": 0.01, "INCHES": 0.0254}
@@ -66,12 +68,17 @@ class BvhClip:
         return np.arange(self.n_frames) * self.frame_time
 
     def require(self, names) -> None:
-        """Raise BvhError naming every joint of ``names`` that this clip lacks."""
+        """Raise BvhError naming every joint of ``names`` that this clip lacks, or if it has fewer frames
+        than a catch needs (MIN_CATCH_FRAMES)."""
         missing = [n for n in names if n not in self.names]
         if missing:
             raise BvhError(f"{Path(self.path).name} lacks the mapped joint(s) {', '.join(missing)}; "
                            f"choose a bone map that matches it (its joints include "
                            f"{', '.join(self.names[:8])}, ...) or edit the map")
+        if self.n_frames < MIN_CATCH_FRAMES:
+            raise BvhError(f"{Path(self.path).name} has {self.n_frames} frame{'s' if self.n_frames != 1 else ''}; "
+                           f"a catch needs at least {MIN_CATCH_FRAMES} frames: use a clip of the whole throw "
+                           "and catch")
 
     def positions(self, names=None, *, scale: float = 1.0, axes: np.ndarray = YUP_TO_ZUP) -> np.ndarray:
         """World positions of joints: (F, J, 3) in scaled units (metres with the right ``scale``), turned
@@ -128,7 +135,15 @@ def parse_bvh(path) -> BvhClip:
     lines = [(n, ln) for n, ln in enumerate(lines, start=1) if ln]
     if not lines or lines[0][1][0].upper() != "HIERARCHY":
         raise BvhError(f"{name} is not a BVH file: it must start with HIERARCHY")
+    joints, column, motion_line = _read_hierarchy(name, lines)
+    frame_time, motion = _read_motion(name, lines, motion_line, column)
+    built = tuple(BvhJoint(j["name"], j["parent"], j["offset"], j["channels"], j["column"]) for j in joints)
+    return BvhClip(built, frame_time, motion, str(path))
 
+
+def _read_hierarchy(name: str, lines: list) -> tuple:
+    """(joints as dicts, number of channels, index in ``lines`` of the MOTION line) of the HIERARCHY.
+    ``lines``: [(line number, words)] of the file's non-empty lines."""
     joints, stack, column, pending_end, i = [], [], 0, False, 1
     while i < len(lines):
         n, ln = lines[i]
@@ -136,11 +151,11 @@ def parse_bvh(path) -> BvhClip:
         if key in ("ROOT", "JOINT"):
             if len(ln) < 2:
                 raise BvhError(f"{name} line {n}: {key} without a name")
-            parent = stack[-1] if stack else -1
             if key == "ROOT" and joints:
                 raise BvhError(f"{name} line {n}: more than one ROOT is not supported")
-            joints.append({"name": "_".join(ln[1:]), "parent": parent, "offset": (0.0, 0.0, 0.0),
-                           "channels": (), "column": column})
+            parent = stack[-1] if stack else -1
+            joints.append({"name": "_".join(ln[1:]), "parent": -1 if parent is None else parent,
+                           "offset": (0.0, 0.0, 0.0), "channels": (), "column": column})
             pending_end = False
         elif key == "END":
             pending_end = True
@@ -157,16 +172,8 @@ def parse_bvh(path) -> BvhClip:
             except (ValueError, IndexError):
                 raise BvhError(f"{name} line {n}: OFFSET needs 3 numbers") from None
         elif key == "CHANNELS":
-            try:
-                count = int(ln[1])
-            except (ValueError, IndexError):
-                raise BvhError(f"{name} line {n}: CHANNELS needs a count") from None
-            chans = tuple(ln[2:2 + count])
-            if len(chans) != count or any(c[0].upper() not in _AXES or
-                                          c[1:].lower() not in ("position", "rotation") for c in chans):
-                raise BvhError(f"{name} line {n}: bad CHANNELS {' '.join(ln[1:])}")
-            joints[-1]["channels"], joints[-1]["column"] = chans, column
-            column += count
+            joints[-1]["channels"], joints[-1]["column"] = _channels(name, n, ln), column
+            column += len(joints[-1]["channels"])
         elif key == "MOTION":
             break
         i += 1
@@ -176,7 +183,24 @@ def parse_bvh(path) -> BvhClip:
         raise BvhError(f"{name}: the hierarchy is not closed ({len(stack)} '{{' without '}}')")
     if not joints:
         raise BvhError(f"{name} has no joints in its HIERARCHY")
+    return joints, column, i
 
+
+def _channels(name: str, n: int, ln: list) -> tuple:
+    """The channel names of the CHANNELS line ``ln`` (words) at line ``n``."""
+    try:
+        count = int(ln[1])
+    except (ValueError, IndexError):
+        raise BvhError(f"{name} line {n}: CHANNELS needs a count") from None
+    chans = tuple(ln[2:2 + count])
+    if len(chans) != count or any(c[0].upper() not in _AXES or
+                                  c[1:].lower() not in ("position", "rotation") for c in chans):
+        raise BvhError(f"{name} line {n}: bad CHANNELS {' '.join(ln[1:])}")
+    return chans
+
+
+def _read_motion(name: str, lines: list, i: int, column: int) -> tuple:
+    """(frame_time s, motion (F, column)) of the MOTION section starting at ``lines[i]``."""
     n, ln = lines[i + 1] if i + 1 < len(lines) else (lines[i][0] + 1, [])
     if len(ln) != 2 or ln[0].lower() != "frames:":
         raise BvhError(f"{name} line {n}: expected 'Frames: <count>' after MOTION")
@@ -195,11 +219,9 @@ def parse_bvh(path) -> BvhClip:
         raise BvhError(f"{name} line {n}: frame time {ln[2]!r} must be a positive number of seconds")
     if n_declared <= 0:
         raise BvhError(f"{name} has no frames (Frames: {n_declared}); export the motion again with its frames")
-
     rows = lines[i + 3:]
-    for n, ln in rows:
+    for k, (n, ln) in enumerate(rows):
         if len(ln) != column:
-            k = rows.index((n, ln))
             raise BvhError(f"{name} is truncated or corrupt at line {n} (frame {k + 1} of {n_declared}): "
                            f"{len(ln)} values where the hierarchy has {column} channels")
     if len(rows) < n_declared:
@@ -211,9 +233,4 @@ def parse_bvh(path) -> BvhClip:
         raise BvhError(f"{name}: a motion value is not a number ({e})") from None
     if not np.all(np.isfinite(motion)):
         raise BvhError(f"{name}: the motion has non-finite values")
-    built = []
-    for j in joints:
-        parent = j["parent"]
-        built.append(BvhJoint(j["name"], -1 if parent is None else parent, j["offset"], j["channels"],
-                              j["column"]))
-    return BvhClip(tuple(built), frame_time, motion.reshape(n_declared, column), str(path))
+    return frame_time, motion.reshape(n_declared, column)

@@ -168,30 +168,68 @@ def aimed_throw(pos: np.ndarray, times: np.ndarray, event: metrics.CatchEvent, *
     return throw, float(times[k0])
 
 
+def mocap_catch(out: dict, mpos: np.ndarray, times: np.ndarray, ball):
+    """(ThrowFit or None, CatchEvent) of the mocap: from the ball-track CSV ``ball`` when given (its fit
+    and the catch detected from the hands are added to ``out``), else detected from the hands."""
+    if not ball:
+        return None, metrics.detect_catch(mpos, times)
+    track = mocap_fit.read_ball_csv(ball)
+    fit = mocap_fit.fit_throw(track)
+    mevent = metrics.catch_from_ball(mpos, times, track.contact_time, track.pos[track.contact_index])
+    out["fit_residual_m"] = round(fit.residual_m, 4)
+    out["fit"] = fit.to_dict()
+    try:
+        out["detected_catch_time"] = round(metrics.detect_catch(mpos, times).time, 4)
+    except metrics.CatchNotFound:
+        out["detected_catch_time"] = None
+    return fit, mevent
+
+
+def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, *, flight_time: float,
+                   aim: str, scale_by_height: bool, ball_mass: float, ball_radius: float, seed: int, save_take):
+    """(EpisodeResult, take time offset s): a simulated catch of the clip's throw (fitted to the ball track,
+    else aimed at the detected catch point); the throw and where it came from are added to ``out``."""
+    from ...sim_core.config import CatchConfig
+    from ...sim_core.episode import simulate
+    if fit is not None:
+        throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
+        offset, out["throw_source"] = fit.fit.t0, "fitted to the ball track"
+    else:
+        scale_aim = rig_height() / metrics.body_height(mpos[0]) if scale_by_height else 1.0
+        throw, offset = aimed_throw(mpos, times, mevent, flight_time=flight_time, relative_to=aim,
+                                    scale=scale_aim, mass=ball_mass, radius=ball_radius)
+        out["throw_source"] = (f"aimed at the detected catch point relative to the person at the {aim}, "
+                               f"flight {flight_time:g} s (no ball track)")
+        out["fit_residual_m"] = None
+    out["throw"] = throw.to_dict()
+    log(f"compare: simulating the throw (release {np.round(throw.release, 2)}, "
+        f"velocity {np.round(throw.velocity, 2)} m/s)")
+    result = simulate(throw, CatchConfig(), seed=seed)
+    if save_take:
+        result.save(save_take)
+    return result, offset
+
+
+def mocap_only(mfig) -> dict:
+    """The figures of a comparison without a take: the mocap's, with "sim" null."""
+    figures = (("hand_speed_at_catch", mfig.hand_speed), ("peak_hand_speed", mfig.peak_hand_speed),
+               ("hand_height_at_catch", mfig.hand_height), ("give_m", mfig.give_m), ("give_s", mfig.give_s))
+    return {"catch_time_diff": None, "mpjpe_cm": None,
+            **{k: {"sim": None, "mocap": round(v, 4)} for k, v in figures}}
+
+
 def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
                 scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None,
                 csv=None, flight_time=1.0, aim="catch") -> dict:
     """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
-    that says what is wrong (bad files, --reproduce without --ball, ...)."""
+    that says what is wrong (bad files, a clip too short for a catch, --take with --reproduce, ...)."""
     if reproduce and take:
         raise ValueError("give either --take or --reproduce, not both")
     clip, bone_map, mpos, scale = load_mocap(mocap, units=units, map_spec=map_spec)
     times = clip.times
     out = {"mocap": Path(mocap).name, "bone_map": bone_map.name, "units_scale": scale,
            "mocap_frames": clip.n_frames, "mocap_fps": round(clip.fps, 3)}
-    track = fit = None
-    if ball:
-        track = mocap_fit.read_ball_csv(ball)
-        fit = mocap_fit.fit_throw(track)
-        mevent = metrics.catch_from_ball(mpos, times, track.contact_time, track.pos[track.contact_index])
-        out["fit_residual_m"] = round(fit.residual_m, 4)
-        out["fit"] = fit.to_dict()
-        try:
-            out["detected_catch_time"] = round(metrics.detect_catch(mpos, times).time, 4)
-        except metrics.CatchNotFound:
-            out["detected_catch_time"] = None
-    else:
-        mevent = metrics.detect_catch(mpos, times)
+    fit, mevent = mocap_catch(out, mpos, times, ball)
     out["mocap_catch_time"] = round(mevent.time, 4)
     out["mocap_catch_method"] = mevent.method
     mfig = metrics.catch_figures(mpos, times, mevent)
@@ -201,34 +239,11 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
         from ...sim_core.result import EpisodeResult
         result = EpisodeResult.load(take)
     elif reproduce:
-        from ...sim_core.config import CatchConfig
-        try:
-            from ...sim_core.episode import simulate
-        except ImportError as e:
-            raise ValueError(f"--reproduce needs sim_core.episode.simulate, which this build lacks ({e})") from e
-        if fit is not None:
-            throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
-            offset, out["throw_source"] = fit.fit.t0, "fitted to the ball track"
-        else:
-            scale_aim = rig_height() / metrics.body_height(mpos[0]) if scale_by_height else 1.0
-            throw, offset = aimed_throw(mpos, times, mevent, flight_time=flight_time, relative_to=aim,
-                                        scale=scale_aim, mass=ball_mass, radius=ball_radius)
-            out["throw_source"] = (f"aimed at the detected catch point relative to the person at the {aim}, "
-                                   f"flight {flight_time:g} s (no ball track)")
-            out["fit_residual_m"] = None
-        out["throw"] = throw.to_dict()
-        log(f"compare: simulating the throw (release {np.round(throw.release, 2)}, "
-            f"velocity {np.round(throw.velocity, 2)} m/s)")
-        result = simulate(throw, CatchConfig(), seed=seed)
-        if save_take:
-            result.save(save_take)
+        result, offset = reproduce_take(out, fit, mpos, times, mevent, flight_time=flight_time, aim=aim,
+                                        scale_by_height=scale_by_height, ball_mass=ball_mass,
+                                        ball_radius=ball_radius, seed=seed, save_take=save_take)
     if result is None:
-        out.update({"catch_time_diff": None, "mpjpe_cm": None,
-                    **{k: {"sim": None, "mocap": v} for k, v in (
-                        ("hand_speed_at_catch", round(mfig.hand_speed, 4)),
-                        ("peak_hand_speed", round(mfig.peak_hand_speed, 4)),
-                        ("hand_height_at_catch", round(mfig.hand_height, 4)),
-                        ("give_m", round(mfig.give_m, 4)), ("give_s", round(mfig.give_s, 4)))}})
+        out.update(mocap_only(mfig))
         return out
 
     out["outcome"] = result.outcome

@@ -28,6 +28,7 @@ import numpy as np
 from ...sim_core.model import BODY_NAMES
 
 J = {n: i for i, n in enumerate(BODY_NAMES)}
+MIN_CATCH_FRAMES = 3     # a catch is looked for in at least this many frames (speeds by central differences)
 HANDS = (J["hand.L"], J["hand.R"])
 
 
