@@ -3,9 +3,12 @@
 Modules:
 
 - ``properties``: ``scene.catch_motion`` (CatchSettings), the throw and catch options of the panel.
-- ``scene_setup``: the bundled catcher rig (armature + mannequin), thrower and target empties, checks on
-  the armature, and the throw read from the scene (converted into the armature's frame).
+- ``scene_setup``: the bundled catcher rig (armature + mannequin), thrower and target empties, and the
+  messages the panel shows for bad input.
+- ``request``: the scene settings read into checked sim_core data (``ThrowSpec``, ``CatchConfig``, seed,
+  the catcher frame and, for a foreign rig, its bone map): the checks on the armature and the throw.
 - ``bake``: writes one simulated ``EpisodeResult`` as a take: a new Action, the ball, timeline markers.
+- ``takes``: the armature's takes, the take list of the panel and switching between takes.
 - ``preview``: viewport objects showing the predicted ball path and the planned interception.
 - ``operators`` / ``panel``: thin UI layers over the plain functions above (the command-line entry reuses
   those functions directly).
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import bpy
 
-from . import cli, mocap, operators, panel, properties, retarget, train_op, walk_op
+from . import cli, mocap, operators, panel, properties, retarget, takes, train_op, walk_op
 
 _cli_handle = None
 _CLASSES = (
@@ -37,6 +40,7 @@ def register():
     for cls in _CLASSES:
         bpy.utils.register_class(cls)
     bpy.types.Scene.catch_motion = bpy.props.PointerProperty(type=properties.CatchSettings)
+    takes.register()
     mocap.register()   # after the main panel: its panel is a child of CATCH_MOTION_PT_catch
     retarget.register()
     train_op.register()   # after the main panel too (a sub-panel of it)
@@ -54,6 +58,7 @@ def unregister():
     train_op.unregister()
     retarget.unregister()
     mocap.unregister()
+    takes.unregister()
     if hasattr(bpy.types.Scene, "catch_motion"):
         del bpy.types.Scene.catch_motion
     for cls in reversed(_CLASSES):

@@ -1,52 +1,19 @@
 """Operators ``catch_motion.add_catcher``, ``catch_motion.preview_throw`` and ``catch_motion.generate``.
 
-Thin layers: each reads the scene settings, calls the plain functions of ``scene_setup``, ``preview`` and
-``bake``, and reports. Everything that can fail (checks, planning, simulation) runs before any Blender
-data is created, so a cancelled operator leaves the file as it was.
+Thin layers: each reads the scene settings through ``request``, calls the plain functions of
+``scene_setup``, ``preview``, ``bake`` and ``takes``, and reports. Everything that can fail (checks,
+planning, simulation) runs before any take is created, so a cancelled operator leaves the file as it was.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 
 import bpy
 
-from . import bake, preview, scene_setup
+from . import bake, preview, scene_setup, takes
+from .request import catch_request, catcher_frame_of, check_armature
 from .scene_setup import describe_error
-
-
-def _active(context):
-    return context.view_layer.objects.active
-
-
-@dataclass(frozen=True)
-class RetargetTarget:
-    """How a foreign rig is baked: preset key, bones body -> rig bone, preset properties, the rig's
-    catcher frame (world Matrix), retarget options and key tolerance."""
-
-    key: str
-    bones: dict
-    properties: dict
-    frame: object
-    options: object
-    key_tolerance: float
-
-
-def catch_request(context):
-    """(armature, CatchRequest, RetargetTarget or None) for the active armature: the bundled rig is the
-    catcher itself (None); any other armature is retargeted through its preset. Raises ValueError with a
-    user message (missing bones included) before anything is created."""
-    armature = scene_setup.check_armature(_active(context), require_bones=False)
-    if scene_setup.is_bundled_rig(armature):
-        return armature, scene_setup.request_from_settings(context, armature), None
-    from .retarget import apply, ui
-    key, bones, props = ui.resolve(armature)
-    options, tolerance = ui.options_of(armature)
-    context.view_layer.update()
-    frame = apply.catcher_frame(armature, bones)
-    request = scene_setup.request_from_settings(context, armature, frame=frame)
-    return armature, request, RetargetTarget(key, bones, props, frame, options, tolerance)
 
 
 def take_summary(take, result) -> str:
@@ -96,44 +63,75 @@ class CATCH_MOTION_OT_preview_throw(bpy.types.Operator):
         settings.plan_text = preview.plan_summary(plan)
         settings.plan_strategy = "" if plan.declined else plan.strategy
         settings.plan_time = 0.0 if plan.declined else float(plan.interception_time)
-        _active(context).select_set(True)
+        context.view_layer.objects.active.select_set(True)
         self.report({'WARNING'} if plan.declined else {'INFO'}, settings.plan_text)
         return {'FINISHED'}
 
 
+def default_throw_objects(context) -> tuple:
+    """When the scene has neither a Thrower nor a Target, add both for the active armature (placed in its
+    catcher frame as Add Thrower and Target does) and return them; else (). ValueError if the active
+    object cannot catch."""
+    settings = context.scene.catch_motion
+    if settings.thrower is not None or settings.target is not None:
+        return ()
+    armature = check_armature(context.view_layer.objects.active, require_bones=False)
+    frame, _ = catcher_frame_of(context, armature)
+    return scene_setup.add_throw_objects(context, frame)
+
+
+def bake_request(context, armature, request, rig):
+    """(take, result): simulate ``request`` and bake it onto ``armature`` (retargeted through ``rig``
+    unless it is None). ValueError before anything is made if the result cannot be baked."""
+    from ..sim_core.episode import simulate
+    result = simulate(request.throw, request.config, seed=request.seed)
+    bake.check_result(result)
+    if rig is None:
+        return bake.bake_take(armature, result, scene=context.scene), result
+    from .retarget import apply
+    take = apply.bake_retargeted_take(armature, result, rig.bones, preset_key=rig.key,
+                                      properties=rig.properties, scene=context.scene, context=context,
+                                      frame=rig.frame, options=rig.options, key_tolerance=rig.key_tolerance)
+    return take, result
+
+
+def retarget_warning(armature, take, rig) -> str:
+    """A warning when a bone of the retargeted take ended up far from where the catch puts it, else ""."""
+    from .retarget import apply
+    fit = json.loads(take.action[bake.RESULT_PROPERTY])["retarget"]
+    if fit["max_joint_error"] <= apply.JOINT_ERROR_WARNING:
+        return ""
+    return (f"Bone '{fit['worst_bone']}' of '{armature.name}' ended up {fit['max_joint_error'] * 100:.0f} cm "
+            f"from where the catch puts it: check the bone map (preset {rig.key})")
+
+
 class CATCH_MOTION_OT_generate(bpy.types.Operator):
-    """Simulate the catch and bake it as a new take (action, ball and markers) on the active armature; a
-    rig other than the bundled catcher gets the catch retargeted through its bone-map preset"""
+    """Simulate the catch and bake it as a new take on the active armature"""
 
     bl_idname = "catch_motion.generate"
     bl_label = "Generate Catch"
+    bl_description = ("Simulate the catch and bake it as a new take (action, ball and markers) on the active "
+                      "armature; another rig than the bundled catcher gets it retargeted through its bone map")
     bl_options = {'REGISTER', 'UNDO'}
 
     def execute(self, context):
         settings = context.scene.catch_motion
+        made = ()
         try:
+            made = default_throw_objects(context)
             armature, request, rig = catch_request(context)
-            from ..sim_core.episode import simulate
-            result = simulate(request.throw, request.config, seed=request.seed)
-            bake.check_result(result)
-            if rig is not None:
-                from .retarget import apply
-                take = apply.bake_retargeted_take(armature, result, rig.bones, preset_key=rig.key,
-                                                  properties=rig.properties, scene=context.scene,
-                                                  context=context, frame=rig.frame, options=rig.options,
-                                                  key_tolerance=rig.key_tolerance)
+            take, result = bake_request(context, armature, request, rig)
         except ValueError as e:
+            scene_setup.remove_objects(made)
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}
-        if rig is None:
-            take = bake.bake_take(armature, result, scene=context.scene)
+        takes.show_take(armature, take.action, context.scene)
         settings.last_result = take_summary(take, result)
+        if made:
+            self.report({'INFO'}, f"Added '{made[0].name}' and '{made[1].name}' for '{armature.name}' "
+                                  "(move them to aim the throw)")
         self.report({'INFO'} if result.outcome == "caught" else {'WARNING'}, settings.last_result)
-        if rig is not None:
-            from .retarget import apply
-            fit = json.loads(take.action[bake.RESULT_PROPERTY])["retarget"]
-            if fit["max_joint_error"] > apply.JOINT_ERROR_WARNING:
-                self.report({'WARNING'}, f"Bone '{fit['worst_bone']}' of '{armature.name}' ended up "
-                                         f"{fit['max_joint_error'] * 100:.0f} cm from where the catch puts it: "
-                                         f"check the bone map (preset {rig.key})")
+        warning = retarget_warning(armature, take, rig) if rig is not None else ""
+        if warning:
+            self.report({'WARNING'}, warning)
         return {'FINISHED'}

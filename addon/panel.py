@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import bpy
 
+from .takes import draw_takes
+
 
 class CATCH_MOTION_PT_catch(bpy.types.Panel):
     """Set up a throw, preview it and generate the catch"""
@@ -53,3 +55,5 @@ class CATCH_MOTION_PT_catch(bpy.types.Panel):
                                f"{settings.plan_time:.2f} s")
         if settings.last_result:
             layout.label(text=f"Last: {settings.last_result}")
+        if active is not None and active.type == 'ARMATURE':
+            draw_takes(layout, active)

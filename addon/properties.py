@@ -1,7 +1,7 @@
 """Scene settings ``scene.catch_motion``: the throw, the catch options and what the panel reports.
 
 Values are read into frozen sim_core dataclasses (``ThrowSpec``, ``CatchConfig``) by
-``scene_setup.request_from_settings``; checks happen there, not through property limits, so a bad value
+``request.request_from_settings``; checks happen there, not through property limits, so a bad value
 gets a message that says what is wrong instead of being silently clamped.
 """
 

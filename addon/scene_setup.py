@@ -1,20 +1,19 @@
-"""Scene objects of Catch Motion and the request read from the scene.
+"""Scene objects of Catch Motion and the messages the panel shows.
 
 - ``add_catcher``: the bundled rig at a location: an armature whose bones are the 15 bodies of
   ``rigs/catcher/catcher.xml`` (named as the bodies), a mannequin mesh built from the model's geoms
   (each part weighted 100 % to its bone, Armature modifier), a thrower empty and a target empty placed so
   that the default throw arrives within reach.
-- ``check_armature``: the armature a take is baked onto, with all bones the simulation drives.
-- ``throw_from_objects`` / ``request_from_settings``: the throw and catch options in the catcher frame.
+- ``add_throw_objects``: a thrower and a target empty placed in any catcher frame (a foreign rig's too).
+- ``CatchInputError`` / ``describe_error``: input the add-on cannot use, and the one-line message the
+  panel shows for it (sim_core's setting names replaced by the panel's).
 
-The catcher frame is the armature's local space: metres, Z up, the catcher at the origin facing -Y, its
-left side +X. Every position handed to sim_core is converted into it, so the armature may be moved,
-rotated or scaled in the scene.
+The request read from the scene (throw, catch options, checks) is built in ``request``.
 """
 
 from __future__ import annotations
 
-import math
+import re
 from dataclasses import dataclass
 
 import bmesh
@@ -22,9 +21,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Quaternion, Vector
 
-from ..sim_core.config import CatchConfig
-from ..sim_core.model import BODY_NAMES, BallSpec, load_model, rest_frames, skeleton
-from ..sim_core.throws import ThrowSpec
+from ..sim_core.model import BODY_NAMES, load_model, rest_frames, skeleton
 
 THROWER_NAME = "Catch Thrower"
 TARGET_NAME = "Catch Target"
@@ -32,10 +29,31 @@ TARGET_NAME = "Catch Target"
 # shoulder at chest height in the frontal plane (Y = 0), well within arm's reach.
 THROWER_OFFSET = (0.0, -6.0, 1.6)
 TARGET_OFFSET = (-0.35, 0.0, 1.25)
-MAX_HAND_FORCE = 1000.0   # N: larger "max hand force" values are refused as absurd
 
 # MuJoCo geom type codes (mjtGeom) used by the mannequin.
 _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 2, 3, 4, 5, 6
+
+
+
+
+def _number(text: str, fmt: str) -> str:
+    """``text`` (a number as sim_core prints it) in ``fmt``, or as it is if it is not a number."""
+    try:
+        return format(float(text), fmt)
+    except ValueError:
+        return text
+
+
+# sim_core's names of settings -> the names the panel shows (for messages of sim_core's checks).
+_PANEL_NAMES = (
+    (re.compile(r"^f_max (\S+) N"), lambda m: f"Max Hand Force {_number(m.group(1), '.3g')} N"),
+    (re.compile(r"^fps (\S+) must be between (\S+) and (\S+)"),
+     lambda m: f"The scene frame rate ({_number(m.group(1), 'g')} fps) must be between {m.group(2)} and "
+               f"{m.group(3)} fps; change it in Output Properties > Frame Rate"),
+    (re.compile(r"^ball (mass|radius) (\S+)"), lambda m: f"Ball {m.group(1)} {_number(m.group(2), '.3g')}"),
+    (re.compile(r"^flight time"), lambda m: "Flight Time"),
+    (re.compile(r"^release height"), lambda m: "The Thrower's height"),
+)
 
 
 class CatchInputError(ValueError):
@@ -52,98 +70,9 @@ class CatcherObjects:
     target: bpy.types.Object
 
 
-@dataclass(frozen=True)
-class CatchRequest:
-    """Everything one simulation needs, already checked."""
-
-    throw: ThrowSpec
-    config: CatchConfig
-    seed: int
-
-
-# ---- checks and the request -----------------------------------------------------------------------
-
-def check_armature(obj, *, require_bones: bool = True) -> bpy.types.Object:
-    """``obj`` if it is an armature (with every bone in BODY_NAMES unless ``require_bones`` is False: a
-    foreign rig that is retargeted); else CatchInputError naming the problem."""
-    if obj is None:
-        raise CatchInputError("No active object: select the catcher armature (or click Add Catcher)")
-    if obj.type != 'ARMATURE':
-        raise CatchInputError(f"Active object '{obj.name}' is a {obj.type.lower()}, not an armature: "
-                              "select the catcher armature")
-    if obj.mode == 'EDIT':
-        raise CatchInputError(f"Armature '{obj.name}' is in Edit Mode; switch to Object or Pose Mode")
-    missing = [name for name in BODY_NAMES if name not in obj.data.bones]
-    if missing and require_bones:
-        raise CatchInputError(f"Armature '{obj.name}' lacks the bones {', '.join(missing)}; "
-                              "use Add Catcher or rename its bones to the body names")
-    return obj
-
-
-def scene_fps(scene) -> float:
-    """The scene's frame rate in frames/s (fps / fps_base)."""
-    return scene.render.fps / scene.render.fps_base
-
-
 def is_bundled_rig(obj) -> bool:
     """True if the armature ``obj`` has every bone in BODY_NAMES (it is baked without retargeting)."""
     return all(name in obj.data.bones for name in BODY_NAMES)
-
-
-def to_catcher_frame(armature, point, frame=None) -> np.ndarray:
-    """World ``point`` (3,) -> (3,) in the catcher frame: the armature's local space, or the world matrix
-    ``frame`` of a retargeted rig's catcher frame (``retarget.apply.catcher_frame``)."""
-    frame = armature.matrix_world if frame is None else frame
-    local = frame.inverted_safe() @ Vector(point)
-    return np.round(np.array(local[:], dtype=float), 6)   # Blender stores float32: keep the JSON tidy
-
-
-def _finite(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise CatchInputError(f"{name} is {value}; enter a number")
-    return value
-
-
-def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_mass: float,
-                       ball_radius: float, frame=None) -> ThrowSpec:
-    """The throw from ``thrower``'s location through ``target``'s after ``flight_time`` s, catcher frame
-    (``frame``: see ``to_catcher_frame``).
-
-    Raises CatchInputError or ThrowError (both ValueError) with a message for the user.
-    """
-    if thrower is None or target is None:
-        raise CatchInputError("Set a Thrower and a Target object in the Catch panel (Add Catcher makes both)")
-    if thrower == target:
-        raise CatchInputError(f"Thrower and Target are the same object '{thrower.name}'; pick two objects")
-    try:
-        ball = BallSpec(_finite("Ball mass", ball_mass), _finite("Ball radius", ball_radius))
-    except ValueError as e:
-        raise CatchInputError(f"{str(e)[0].upper()}{str(e)[1:]}") from e
-    release = to_catcher_frame(armature, thrower.matrix_world.translation, frame)
-    arrival = to_catcher_frame(armature, target.matrix_world.translation, frame)
-    return ThrowSpec.aimed(release, arrival, float(flight_time), ball)
-
-
-def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
-    """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message).
-    ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space)."""
-    scene = context.scene
-    settings = scene.catch_motion
-    context.view_layer.update()  # matrix_world of objects moved by scripts since the last redraw
-    throw = throw_from_objects(armature, settings.thrower, settings.target,
-                               flight_time=settings.flight_time, ball_mass=settings.ball_mass,
-                               ball_radius=settings.ball_radius, frame=frame)
-    try:
-        f_max = _finite("Max hand force", settings.f_max)
-        if f_max > MAX_HAND_FORCE:
-            raise CatchInputError(f"Max hand force {f_max:.3g} N is absurd; use at most {MAX_HAND_FORCE:.0f} N")
-        from .train_op import schedule_options   # the Timing Policy selector (a bad policy file: ValueError)
-        config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max,
-                             **schedule_options(scene))
-    except ValueError as e:
-        raise CatchInputError(f"{str(e)[0].upper()}{str(e)[1:]}") from e
-    return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
 
 
 # ---- the bundled rig ------------------------------------------------------------------------------
@@ -264,21 +193,43 @@ def add_catcher(context, *, location=(0.0, 0.0, 0.0), name: str = "Catcher") -> 
     mannequin = mannequin_object(model, f"{armature.name} Mannequin", armature)
     collection.objects.link(mannequin)
 
-    origin = Vector(location)
-    thrower = _empty(THROWER_NAME, origin + Vector(THROWER_OFFSET), 'SPHERE', 0.1, collection)
-    target = _empty(TARGET_NAME, origin + Vector(TARGET_OFFSET), 'PLAIN_AXES', 0.15, collection)
-
+    thrower, target = add_throw_objects(context, Matrix.Translation(Vector(location)))
     for obj in context.view_layer.objects:
         obj.select_set(False)
     armature.select_set(True)
     context.view_layer.objects.active = armature
-    settings = context.scene.catch_motion
-    settings.thrower = thrower
-    settings.target = target
     return CatcherObjects(armature, mannequin, thrower, target)
 
 
+def add_throw_objects(context, frame: Matrix) -> tuple:
+    """(thrower, target): empties at the default aim (THROWER_OFFSET, TARGET_OFFSET) of the catcher frame
+    whose world matrix is ``frame``, in the active collection; they become the scene's Thrower and Target."""
+    collection = context.collection or context.scene.collection
+    thrower = _empty(THROWER_NAME, frame @ Vector(THROWER_OFFSET), 'SPHERE', 0.1, collection)
+    target = _empty(TARGET_NAME, frame @ Vector(TARGET_OFFSET), 'PLAIN_AXES', 0.15, collection)
+    settings = context.scene.catch_motion
+    settings.thrower, settings.target = thrower, target
+    return thrower, target
+
+
+def remove_objects(objects) -> None:
+    """Delete ``objects`` (empties made by ``add_throw_objects``) and clear the scene settings naming them."""
+    settings = bpy.context.scene.catch_motion
+    for obj in objects:
+        if settings.thrower == obj:
+            settings.thrower = None
+        if settings.target == obj:
+            settings.target = None
+        bpy.data.objects.remove(obj)
+
+
 def describe_error(e: Exception) -> str:
-    """A one-line message for the UI from a ValueError raised by the checks above or by sim_core."""
+    """The one-line message the panel shows for a ValueError of the add-on's checks or of sim_core:
+    sim_core's setting names replaced by the panel's, the first letter capitalised."""
     text = str(e)
+    for pattern, panel in _PANEL_NAMES:
+        match = pattern.match(text)
+        if match:
+            text = panel(match) + text[match.end():]
+            break
     return text[:1].upper() + text[1:]

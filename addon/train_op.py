@@ -15,9 +15,13 @@ child of CATCH_MOTION_PT_catch when that exists).
 from __future__ import annotations
 
 import os
+import tempfile
 
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from .request import resolved_path, schedule_options  # noqa: F401  (the selector's CatchConfig fields)
+from .scene_setup import describe_error
 
 PARENT_PANEL = "CATCH_MOTION_PT_catch"
 SCHEDULE_ITEMS = (
@@ -25,6 +29,8 @@ SCHEDULE_ITEMS = (
     ('FIXED', "Fixed Thresholds", "Phase timing by the fixed thresholds of gains.toml (the baseline)"),
 )
 _RUNNING = {}       # scene name -> TrainingJob while a modal training runs
+# File paths that may start with // (relative to the .blend file); Blender 4.x has no such option.
+_BLEND_RELATIVE = {'PATH_SUPPORTS_BLEND_RELATIVE'} if bpy.app.version >= (5, 0, 0) else set()
 
 
 def _default_schedule() -> str:
@@ -39,7 +45,7 @@ class CatchMotionPolicySettings(bpy.types.PropertyGroup):
         name="Timing", items=SCHEDULE_ITEMS, default=_default_schedule(),
         description="What decides when the catcher moves from one catching phase to the next")
     policy_path: StringProperty(
-        name="Policy File", subtype='FILE_PATH', default="",
+        name="Policy File", subtype='FILE_PATH', default="", options=_BLEND_RELATIVE,
         description="Trained policy (.npz); empty uses the bundled default policy")
     train_episodes: IntProperty(
         name="Episodes", default=600, min=1, soft_max=5000,
@@ -48,42 +54,49 @@ class CatchMotionPolicySettings(bpy.types.PropertyGroup):
         name="Seed", default=1, min=0,
         description="Suite seed of the training throws and of the exploration (same seed, same policy)")
     train_out: StringProperty(
-        name="Save As", subtype='FILE_PATH', default="//catch_policy.npz",
-        description="Where Train Policy writes the policy")
+        name="Save As", subtype='FILE_PATH', default="//catch_policy.npz", options=_BLEND_RELATIVE,
+        description="Where Train Policy writes the policy (// is the .blend file's folder: save the file first)")
     train_progress: FloatProperty(name="Progress", default=0.0, min=0.0, max=1.0, subtype='FACTOR')
     train_status: StringProperty(name="Training", default="", description="Result of the last training")
 
 
-def resolved_path(path: str) -> str:
-    """A property file path made absolute (Blender's // prefix is relative to the .blend file)."""
-    return os.path.abspath(bpy.path.abspath(path)) if path else ""
-
-
-def schedule_options(scene) -> dict:
-    """The CatchConfig fields (``schedule``, ``policy``) of ``scene``'s selector; a policy file that does not
-    load raises ValueError naming it (never a silent fallback to another schedule)."""
-    from ..sim_core.policy import load_policy
-    settings = getattr(scene, "catch_motion_policy", None)
-    if settings is None:
-        from ..sim_core.config import CatchConfig
-        return {"schedule": CatchConfig.schedule, "policy": ""}
-    path = resolved_path(settings.policy_path)
-    if settings.schedule == 'POLICY':
-        load_policy(path)
-    return {"schedule": settings.schedule.lower(), "policy": path}
+def output_path(save_as: str) -> str:
+    """The absolute path Train Policy writes for the Save As value ``save_as`` (``//`` is relative to the
+    .blend file). Checked before training starts: ValueError in plain words when the path is empty, not a
+    .npz, relative in an unsaved .blend, a folder, or in a folder that cannot be made or written to."""
+    if not save_as.strip():
+        raise ValueError("choose where to save the policy (Save As)")
+    if save_as.startswith("//") and not bpy.data.filepath:
+        raise ValueError(f"Save As '{save_as}' is relative to the .blend file, which is not saved yet: "
+                         "save the .blend file first or choose an absolute path")
+    out = resolved_path(save_as)
+    if not out.endswith(".npz"):
+        raise ValueError(f"the policy file {out} must end in .npz")
+    if os.path.isdir(out):
+        raise ValueError(f"Save As {out} is a folder; add a file name ending in .npz")
+    folder = os.path.dirname(out)
+    while not os.path.isdir(folder):
+        if os.path.exists(folder):
+            raise ValueError(f"cannot save the policy as {out}: {folder} is a file, not a folder; "
+                             "choose another Save As")
+        folder = os.path.dirname(folder)
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as e:
+        raise ValueError(f"cannot save the policy in {folder} ({e.strerror or e}); choose a folder you can "
+                         "write to in Save As") from None
+    return out
 
 
 class TrainingJob:
     """One training run stepped from outside: ``tick()`` runs one batch and returns False when done;
-    ``cancel()`` stops without writing; ``finish()`` writes the policy file and returns its path."""
+    ``cancel()`` stops without writing; ``finish()`` writes the policy file and returns its path.
+    ``out``: the Save As value (see ``output_path``; ValueError before training if it cannot be written)."""
 
     def __init__(self, episodes: int, seed: int, out: str):
         from ..sim_core.train import Trainer
-        if not out:
-            raise ValueError("choose where to save the policy (Save As)")
-        if not out.endswith(".npz"):
-            raise ValueError(f"the policy file {out} must end in .npz")
-        self.out = out
+        self.out = output_path(out)          # checked before any training
         self.trainer = Trainer(episodes, seed, jobs=1)     # in Blender's process: no worker processes
         self.cancelled = False
 
@@ -142,9 +155,9 @@ class CATCH_MOTION_OT_train_policy(bpy.types.Operator):
     def _start(self, context) -> TrainingJob | None:
         s = context.scene.catch_motion_policy
         try:
-            return TrainingJob(self.episodes or s.train_episodes, s.train_seed, resolved_path(s.train_out))
+            return TrainingJob(self.episodes or s.train_episodes, s.train_seed, s.train_out)
         except ValueError as e:
-            self.report({'ERROR'}, str(e))
+            self.report({'ERROR'}, describe_error(e))
             return None
 
     def _done(self, context, job: TrainingJob) -> None:

@@ -8,14 +8,15 @@ import math
 import bpy
 from mathutils import Vector
 
-from . import bake, scene_setup
-from .scene_setup import describe_error
+from . import bake
+from .request import check_armature, scene_fps
+from .scene_setup import CatchInputError, describe_error
 
 
 def walk_target(armature, target) -> tuple[float, float]:
     """The target object's position in the catcher frame (x, y) m: where the COM should end up."""
     if target is None:
-        raise scene_setup.CatchInputError("No target: set the Target object in the Catch panel")
+        raise CatchInputError("No target: set the Target object in the Catch panel")
     local = armature.matrix_world.inverted() @ target.matrix_world.translation
     return float(local.x), float(local.y)
 
@@ -50,11 +51,11 @@ class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
     def execute(self, context):
         from ..sim_core.walking import walk_to
         try:
-            armature = scene_setup.check_armature(context.view_layer.objects.active)
+            armature = check_armature(context.view_layer.objects.active)
             target = context.scene.catch_motion.target
             xy = walk_target(armature, target)
             heading = target_heading(armature, target) if self.face_target else None
-            result = walk_to(xy, heading, fps=scene_setup.scene_fps(context.scene))
+            result = walk_to(xy, heading, fps=scene_fps(context.scene))
             bake.check_result(result)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))

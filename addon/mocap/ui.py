@@ -63,17 +63,21 @@ class CatchMotionMocapSettings(bpy.types.PropertyGroup):
     filepath: StringProperty(name="BVH", subtype='FILE_PATH', description="Reference mocap (.bvh)")
     ball_csv: StringProperty(name="Ball Track", subtype='FILE_PATH',
                              description="Optional ball-track CSV of the clip: its labelled contact is the catch")
-    units: EnumProperty(name="Units", items=UNIT_ITEMS, default='AUTO')
+    units: EnumProperty(name="Units", items=UNIT_ITEMS, default='AUTO',
+                        description="Length unit of the BVH file, to read it in metres")
     custom_scale: FloatProperty(name="Scale", default=1.0, min=1e-6, precision=6,
                                 description="Metres per file unit (Units: Custom)")
-    axis_forward: EnumProperty(name="Forward", items=AXIS_ITEMS, default='-Z')
-    axis_up: EnumProperty(name="Up", items=AXIS_ITEMS, default='Y')
+    axis_forward: EnumProperty(name="Forward", items=AXIS_ITEMS, default='-Z',
+                               description="The file's axis that points forward (Blender's -Y)")
+    axis_up: EnumProperty(name="Up", items=AXIS_ITEMS, default='Y',
+                          description="The file's axis that points up (Blender's Z)")
     bone_map: EnumProperty(name="Bone Map", items=_map_items,
                            description="Joint correspondence from the rig to the mocap skeleton")
     bones: CollectionProperty(type=CatchMotionBoneMapItem)
     bones_index: IntProperty()
     preset_name: StringProperty(name="Preset", default="my_map", description="File name of the saved preset")
-    placement: EnumProperty(name="Place", items=PLACEMENT_ITEMS, default='BESIDE')
+    placement: EnumProperty(name="Place", items=PLACEMENT_ITEMS, default='BESIDE',
+                            description="Where the imported mocap stands: beside the take or over it")
     offset: FloatProperty(name="Offset", default=1.5, unit='LENGTH', description="Distance beside the take")
     take: PointerProperty(name="Take", type=bpy.types.Object, poll=lambda self, o: scene.take_info(o) is not None,
                           description="Baked take armature (default: the newest take)")

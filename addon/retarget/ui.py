@@ -2,8 +2,9 @@
 
 Each armature keeps its own settings, saved in the .blend: the preset (Auto detects it from the bone
 names), an optional edited mapping (a list of catcher body <-> rig bone rows; when it has rows it is used
-instead of the preset), the contact fixes and key reduction. Edited mappings are saved as user presets
-(JSON) in the extension's user folder, ``presets/`` (see ``user_preset_dir``).
+instead of the preset), the contact fixes and key reduction. ``rig_map`` reads them into a bone map.
+Edited mappings are saved as user presets (JSON) in the extension's user folder, ``presets/`` (see
+``rig_map.user_preset_dir``).
 """
 
 from __future__ import annotations
@@ -15,25 +16,12 @@ from bpy.props import BoolProperty, CollectionProperty, EnumProperty, FloatPrope
 
 from ...sim_core.model import BODY_NAMES
 from .. import scene_setup
+from ..request import catcher_frame_of
 from ..scene_setup import CatchInputError, describe_error, is_bundled_rig
-from . import presets, solve
+from . import presets
+from .rig_map import AUTO, all_presets, resolve, user_preset_dir
 
 PARENT_PANEL = "CATCH_MOTION_PT_catch"
-AUTO = 'AUTO'
-
-
-def user_preset_dir() -> str:
-    """The folder of the user's retarget presets: ``presets`` in the extension's user folder, or, when the
-    add-on does not run as an extension, ``presets/catch_motion`` in Blender's user scripts folder."""
-    package = __package__.split(".addon")[0]
-    try:
-        return bpy.utils.extension_path_user(package, path="presets", create=True)
-    except (ValueError, AttributeError, KeyError):
-        return bpy.utils.user_resource('SCRIPTS', path="presets/catch_motion", create=True)
-
-
-def all_presets() -> dict:
-    return presets.available_presets(user_preset_dir())
 
 
 _PRESET_ITEMS = []   # Blender needs the strings of a dynamic enum kept alive
@@ -83,40 +71,6 @@ class CatchMotionRetargetSettings(bpy.types.PropertyGroup):
 
 def retarget_settings(obj) -> CatchMotionRetargetSettings:
     return obj.catch_motion_retarget
-
-
-def resolve(armature) -> tuple:
-    """(preset key, bones body -> rig bone, properties) for ``armature``; CatchInputError lists the bones
-    it lacks."""
-    s = retarget_settings(armature)
-    names = [b.name for b in armature.data.bones]
-    available = all_presets()
-    if len(s.bones):
-        bones = {row.body: row.bone.strip() for row in s.bones}
-        source = available.get(s.source_preset)
-        key, label = "edited", "the edited mapping"
-        props = source.properties if source else {}
-        missing = [presets.bone_label(bones.get(b) or "(none)", b) for b in BODY_NAMES
-                   if not bones.get(b) or bones[b] not in armature.data.bones]
-    else:
-        if s.preset == AUTO or s.preset not in available:
-            m = presets.detect(names, available)
-        else:
-            m = presets.match(available[s.preset], names)
-        key, label, props = m.preset.key, f"preset '{m.preset.name}'", m.preset.properties
-        bones = m.bones
-        missing = m.missing
-    if missing:
-        raise CatchInputError(f"Armature '{armature.name}' lacks the bones {', '.join(missing)} ({label}); "
-                              "choose another preset or map the bones in Catch > Retarget")
-    return key, bones, props
-
-
-def options_of(armature) -> tuple:
-    """(solve.RetargetOptions, key tolerance) from the rig's settings."""
-    s = retarget_settings(armature)
-    opts = solve.RetargetOptions(pin_feet=s.pin_feet, hand_to_ball=s.hand_to_ball)
-    return opts, (s.key_tolerance if s.reduce_keys else 0.0)
 
 
 def _foreign_armature(context):
@@ -191,36 +145,24 @@ class CATCH_MOTION_OT_retarget_save_preset(bpy.types.Operator):
 
 
 class CATCH_MOTION_OT_add_throw_objects(bpy.types.Operator):
-    """Add a thrower and a target for the active rig, placed in its catcher frame as Add Catcher places
-    them (thrower 6 m in front, target beside the right shoulder)"""
+    """Add a thrower and a target for the active rig, placed as Add Catcher places them"""
 
     bl_idname = "catch_motion.add_throw_objects"
     bl_label = "Add Thrower and Target"
+    bl_description = ("Add a thrower 6 m in front of the active rig and a target beside its right shoulder, "
+                      "as Add Catcher places them")
     bl_options = {'REGISTER', 'UNDO'}
 
     def execute(self, context):
-        from mathutils import Vector
-
-        from . import apply
         arm = _foreign_armature(context)
         try:
             if arm is None:
                 raise CatchInputError("Select the armature that should catch")
-            if is_bundled_rig(arm):
-                frame = arm.matrix_world
-            else:
-                _, bones, _ = resolve(arm)
-                frame = apply.catcher_frame(arm, bones)
+            frame, _ = catcher_frame_of(context, arm)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}
-        collection = context.collection or context.scene.collection
-        thrower = scene_setup._empty(scene_setup.THROWER_NAME, frame @ Vector(scene_setup.THROWER_OFFSET),
-                                     'SPHERE', 0.1, collection)
-        target = scene_setup._empty(scene_setup.TARGET_NAME, frame @ Vector(scene_setup.TARGET_OFFSET),
-                                    'PLAIN_AXES', 0.15, collection)
-        settings = context.scene.catch_motion
-        settings.thrower, settings.target = thrower, target
+        thrower, target = scene_setup.add_throw_objects(context, frame)
         self.report({'INFO'}, f"Added '{thrower.name}' and '{target.name}' for '{arm.name}'")
         return {'FINISHED'}
 

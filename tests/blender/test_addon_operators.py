@@ -186,7 +186,7 @@ def test_absurd_throw_speed(context, catcher):
 
 @pytest.mark.parametrize("field,value,match", [
     ("ball_mass", 0.0, "mass"), ("ball_mass", 500.0, "mass"), ("ball_radius", math.nan, "(?i)radius"),
-    ("ball_radius", 2.0, "radius"), ("f_max", -1.0, "(?i)f_max"), ("f_max", math.inf, "(?i)hand force"),
+    ("ball_radius", 2.0, "radius"), ("f_max", -1.0, "Max Hand Force"), ("f_max", math.inf, "(?i)hand force"),
 ])
 def test_bad_ball_and_force(context, catcher, field, value, match):
     import bpy
@@ -230,29 +230,29 @@ def test_armature_lacking_bones(context, catcher):
 def test_throw_is_read_in_the_catcher_frame(context, catcher):
     """Moving and turning the whole setup (armature, thrower, target) leaves the simulated throw as is."""
     from mathutils import Matrix
-    from bl_ext.dev.catch_motion.addon import scene_setup
+    from bl_ext.dev.catch_motion.addon import request
 
-    before = scene_setup.request_from_settings(context, catcher).throw
+    before = request.request_from_settings(context, catcher).throw
     s = context.scene.catch_motion
     move = Matrix.Translation((3.0, 1.0, 0.2)) @ Matrix.Rotation(math.radians(90.0), 4, 'Z')
     for obj in (catcher, s.thrower, s.target):
         obj.matrix_world = move @ obj.matrix_world
-    after = scene_setup.request_from_settings(context, catcher).throw
+    after = request.request_from_settings(context, catcher).throw
     assert np.allclose(after.release, before.release, atol=1e-5)
     assert np.allclose(after.velocity, before.velocity, atol=1e-5)
     # Turning only the catcher changes the throw it sees: the thrower is no longer in front.
     catcher.rotation_euler.z += math.radians(90.0)
-    turned = scene_setup.request_from_settings(context, catcher).throw
+    turned = request.request_from_settings(context, catcher).throw
     assert abs(turned.release[1]) < 1.0 and abs(turned.release[0]) > 5.0
 
 
 def test_settings_reach_the_request(context, catcher):
-    from bl_ext.dev.catch_motion.addon import scene_setup
+    from bl_ext.dev.catch_motion.addon import request
 
     s = context.scene.catch_motion
     s.strategy, s.f_max, s.seed, s.ball_mass, s.ball_radius, s.flight_time = 'LEFT', 12.0, 5, 0.2, 0.05, 1.2
     context.scene.render.fps, context.scene.render.fps_base = 60, 1.0
-    req = scene_setup.request_from_settings(context, catcher)
+    req = request.request_from_settings(context, catcher)
     assert (req.config.strategy, req.config.f_max, req.config.fps, req.seed) == ("left", 12.0, 60.0, 5)
     assert (req.throw.ball.mass, req.throw.ball.radius) == pytest.approx((0.2, 0.05))
     target = np.array(s.target.location)

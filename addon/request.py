@@ -1,0 +1,205 @@
+"""The catch request: the scene's Catch settings read into plain, checked sim_core data.
+
+``catch_request(context)`` gives, for the active armature, the ``CatchRequest`` (``ThrowSpec``,
+``CatchConfig``, seed) and, for a rig other than the bundled catcher, the ``RetargetTarget`` (bone map,
+catcher frame, retarget options). Every check runs here, before any Blender data is made, and a failed
+check raises ``CatchInputError`` (a ValueError) whose message uses the panel's names and says what to do.
+``describe_error`` turns any ValueError (sim_core's included) into the one line the panel shows.
+
+The catcher frame is the armature's local space for the bundled rig (metres, Z up, the catcher at the
+origin facing -Y, its left side +X) and ``retarget.apply.catcher_frame`` for any other rig. Every position
+handed to sim_core is converted into it, so the armature may be moved, turned about Z or scaled uniformly.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+from mathutils import Vector
+
+from ..sim_core.config import CatchConfig
+from ..sim_core.model import BODY_NAMES, BallSpec
+from ..sim_core.throws import ThrowSpec
+from .scene_setup import CatchInputError, is_bundled_rig
+
+MAX_HAND_FORCE = 1000.0   # N: larger "max hand force" values are refused as absurd
+MAX_DISTANCE = 1.0e4      # m: a Thrower or Target farther than this from the catcher is refused
+UPRIGHT_TOLERANCE_DEG = 0.5   # how far the bundled catcher's up axis may lean from world +Z
+SCALE_TOLERANCE = 1e-3        # relative spread allowed between the three scale factors
+
+@dataclass(frozen=True)
+class CatchRequest:
+    """Everything one simulation needs, already checked."""
+
+    throw: ThrowSpec
+    config: CatchConfig
+    seed: int
+
+
+@dataclass(frozen=True)
+class RetargetTarget:
+    """How a foreign rig is baked: preset key, bones body -> rig bone, preset properties, the rig's
+    catcher frame (world Matrix), retarget options and key tolerance."""
+
+    key: str
+    bones: dict
+    properties: dict
+    frame: object
+    options: object
+    key_tolerance: float
+
+
+# ---- the armature ---------------------------------------------------------------------------------
+
+def _article(word: str) -> str:
+    return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
+
+
+def check_transform(obj, *, upright: bool) -> None:
+    """CatchInputError if ``obj``'s scale is zero, negative or non-uniform, or (``upright``) if its up
+    axis is not world +Z (only a turn about Z is allowed): the catcher frame would tilt with it."""
+    mw = obj.matrix_world
+    scale = np.array(mw.to_scale()[:], dtype=float)
+    fix = "select it and apply the scale (Ctrl+A > Scale) or set Scale to one value above 0 in Object Properties"
+    if not np.all(np.isfinite(scale)) or scale.min() <= 1e-6 or mw.to_3x3().determinant() <= 0.0:
+        raise CatchInputError(f"Armature '{obj.name}' has the scale ({', '.join(f'{s:.3g}' for s in scale)}); "
+                              f"{fix}")
+    if scale.max() > (1.0 + SCALE_TOLERANCE) * scale.min():
+        raise CatchInputError(f"Armature '{obj.name}' has a non-uniform scale "
+                              f"({', '.join(f'{s:.3g}' for s in scale)}); {fix}")
+    up = mw.to_3x3().normalized() @ Vector((0.0, 0.0, 1.0))
+    if upright and up.z < math.cos(math.radians(UPRIGHT_TOLERANCE_DEG)):
+        raise CatchInputError(f"Armature '{obj.name}' does not stand upright: its up axis points "
+                              f"({up.x:.2f}, {up.y:.2f}, {up.z:.2f}), not world +Z; the catcher may only be "
+                              "turned about Z: apply the rotation (Ctrl+A > Rotation) or clear it (Alt+R)")
+
+
+def check_armature(obj, *, require_bones: bool = True) -> bpy.types.Object:
+    """``obj`` if it is an armature (with every bone in BODY_NAMES unless ``require_bones`` is False: a
+    foreign rig that is retargeted) with a usable transform; else CatchInputError naming the problem."""
+    if obj is None:
+        raise CatchInputError("No active object: select the catcher armature (or click Add Catcher)")
+    if obj.type != 'ARMATURE':
+        raise CatchInputError(f"Active object '{obj.name}' is {_article(obj.type.lower())}, not an armature: "
+                              "select the catcher armature")
+    if obj.mode == 'EDIT':
+        raise CatchInputError(f"Armature '{obj.name}' is in Edit Mode; switch to Object or Pose Mode")
+    missing = [name for name in BODY_NAMES if name not in obj.data.bones]
+    if missing and require_bones:
+        raise CatchInputError(f"Armature '{obj.name}' lacks the bones {', '.join(missing)}; "
+                              "use Add Catcher or rename its bones to the body names")
+    check_transform(obj, upright=not missing)
+    return obj
+
+
+# ---- the throw ------------------------------------------------------------------------------------
+
+def scene_fps(scene) -> float:
+    """The scene's frame rate in frames/s (fps / fps_base)."""
+    return scene.render.fps / scene.render.fps_base
+
+
+def to_catcher_frame(armature, point, frame=None) -> np.ndarray:
+    """World ``point`` (3,) -> (3,) in the catcher frame: the armature's local space, or the world matrix
+    ``frame`` of a retargeted rig's catcher frame (``retarget.apply.catcher_frame``)."""
+    frame = armature.matrix_world if frame is None else frame
+    local = frame.inverted_safe() @ Vector(point)
+    return np.round(np.array(local[:], dtype=float), 6)   # Blender stores float32: keep the JSON tidy
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise CatchInputError(f"{name} is {value}; enter a number")
+    return value
+
+
+def _place(armature, obj, role: str, frame) -> np.ndarray:
+    """(3,) m position of the Thrower or Target ``obj`` in the catcher frame, checked to be a usable place."""
+    world = np.array(obj.matrix_world.translation[:], dtype=float)
+    local = to_catcher_frame(armature, world, frame) if np.all(np.isfinite(world)) else world
+    if not np.all(np.isfinite(local)) or np.abs(local).max() > MAX_DISTANCE:
+        shown = ", ".join(f"{v:.3g}" for v in world)
+        raise CatchInputError(f"{role} '{obj.name}' is at ({shown}) m; move it within "
+                              f"{MAX_DISTANCE / 1000:g} km of the catcher")
+    return local
+
+
+def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_mass: float,
+                       ball_radius: float, frame=None) -> ThrowSpec:
+    """The throw from ``thrower``'s location through ``target``'s after ``flight_time`` s, catcher frame
+    (``frame``: see ``to_catcher_frame``).
+
+    Raises CatchInputError or ThrowError (both ValueError) with a message for the user.
+    """
+    if thrower is None or target is None:
+        raise CatchInputError("Set a Thrower and a Target object in the Catch panel (Add Catcher makes both)")
+    if thrower == target:
+        raise CatchInputError(f"Thrower and Target are the same object '{thrower.name}'; pick two objects")
+    ball = BallSpec(_finite("Ball Mass", ball_mass), _finite("Ball Radius", ball_radius))
+    release = _place(armature, thrower, "Thrower", frame)
+    arrival = _place(armature, target, "Target", frame)
+    return ThrowSpec.aimed(release, arrival, _finite("Flight Time", flight_time), ball)
+
+
+def resolved_path(path: str) -> str:
+    """A property file path made absolute (Blender's // prefix is relative to the .blend file)."""
+    return os.path.abspath(bpy.path.abspath(path)) if path else ""
+
+
+def schedule_options(scene) -> dict:
+    """The CatchConfig fields (``schedule``, ``policy``) of ``scene``'s Timing Policy selector; a policy
+    file that does not load raises ValueError naming it (never a silent fallback to another schedule)."""
+    from ..sim_core.policy import load_policy
+    settings = getattr(scene, "catch_motion_policy", None)
+    if settings is None:
+        return {"schedule": CatchConfig.schedule, "policy": ""}
+    path = resolved_path(settings.policy_path)
+    if settings.schedule == 'POLICY':
+        load_policy(path)
+    return {"schedule": settings.schedule.lower(), "policy": path}
+
+
+def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
+    """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message).
+    ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space)."""
+    scene = context.scene
+    settings = scene.catch_motion
+    context.view_layer.update()  # matrix_world of objects moved by scripts since the last redraw
+    throw = throw_from_objects(armature, settings.thrower, settings.target,
+                               flight_time=settings.flight_time, ball_mass=settings.ball_mass,
+                               ball_radius=settings.ball_radius, frame=frame)
+    f_max = _finite("Max Hand Force", settings.f_max)
+    if f_max > MAX_HAND_FORCE:
+        raise CatchInputError(f"Max Hand Force {f_max:.3g} N is absurd; use at most {MAX_HAND_FORCE:.0f} N")
+    config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max,
+                         **schedule_options(scene))
+    return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
+
+
+# ---- a foreign rig ------------------------------------------------------------------------------
+
+def catcher_frame_of(context, armature):
+    """(world Matrix of ``armature``'s catcher frame, RetargetTarget or None for the bundled rig)."""
+    if is_bundled_rig(armature):
+        return armature.matrix_world.copy(), None
+    from .retarget import apply, rig_map
+    key, bones, props = rig_map.resolve(armature)
+    options, tolerance = rig_map.options_of(armature)
+    context.view_layer.update()
+    frame = apply.catcher_frame(armature, bones)
+    return frame, RetargetTarget(key, bones, props, frame, options, tolerance)
+
+
+def catch_request(context):
+    """(armature, CatchRequest, RetargetTarget or None) for the active armature: the bundled rig is the
+    catcher itself (None); any other armature is retargeted through its preset. Raises ValueError with a
+    user message (missing bones included) before anything is created."""
+    armature = check_armature(context.view_layer.objects.active, require_bones=False)
+    _, rig = catcher_frame_of(context, armature)
+    frame = None if rig is None else rig.frame
+    return armature, request_from_settings(context, armature, frame=frame), rig
