@@ -38,7 +38,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import bake, render, scene_setup
+from . import bake, keys, render, scene_setup
 from ..sim_core.config import CatchConfig
 from ..sim_core.result import EpisodeResult, jsonable
 from ..sim_core.throws import TIERS, ThrowSpec, episode_seed, suite_throw
@@ -323,7 +323,7 @@ class CatcherTemplate:
 def build_take(context, job: TakeJob, result, *, fps: int, take_name: str | None = None, objs=None):
     """In ``context.scene``: the catcher (``objs``, or a new one from ``add_catcher``) with its
     thrower/target aimed as ``job``, the panel settings of the job, and ``result`` baked.
-    Returns (armature, bake.Take)."""
+    Returns (armature, keys.Take)."""
     scene = context.scene
     scene.render.fps, scene.render.fps_base = int(fps), 1.0
     scene.frame_start = 1
@@ -337,7 +337,7 @@ def build_take(context, job: TakeJob, result, *, fps: int, take_name: str | None
     settings.ball_mass, settings.ball_radius = job.throw.ball.mass, job.throw.ball.radius
     settings.strategy = job.strategy.upper()
     settings.seed = int(job.seed) if 0 <= job.seed < 2**31 else 0
-    take = bake.bake_take(objs.armature, result, scene=scene, name=take_name or f"{bake.TAKE_PREFIX}.{job.name}")
+    take = bake.bake_take(objs.armature, result, scene=scene, name=take_name or f"{keys.TAKE_PREFIX}.{job.name}")
     from .operators import take_summary
     settings.last_result = take_summary(take, result)
     return objs.armature, take
@@ -347,24 +347,12 @@ def key_hash(*actions) -> str:
     """SHA-1 of every key (frame, value) of ``actions`` with its data path: equal takes, equal hashes."""
     h = hashlib.sha1()
     for action in actions:
-        for fc in sorted(_fcurves(action), key=lambda c: (c.data_path, c.array_index)):
+        for fc in sorted(keys.action_fcurves(action), key=lambda c: (c.data_path, c.array_index)):
             co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
             fc.keyframe_points.foreach_get("co", co)
             h.update(f"{fc.data_path}[{fc.array_index}]".encode())
             h.update(co.tobytes())
     return h.hexdigest()
-
-
-def _fcurves(action):
-    if bake._SLOTTED:
-        from bpy_extras.anim_utils import action_get_channelbag_for_slot
-        out = []
-        for slot in action.slots:
-            cb = action_get_channelbag_for_slot(action, slot)
-            if cb is not None:
-                out += list(cb.fcurves)
-        return out
-    return list(action.fcurves)
 
 
 def stage_take(scene, armature, result, opts: RenderOptions | None) -> None:
@@ -592,7 +580,7 @@ def _make_take(job, result, layout: Layout, opts: BatchOptions, after_bake, temp
             files["video"] = layout.rel(out[0])
         else:
             files["frames"] = [layout.rel(p) for p in out]
-    info = json.loads(take.action[bake.RESULT_PROPERTY])
+    info = json.loads(take.action[keys.RESULT_PROPERTY])
     if opts.single_file:
         files["blend"] = layout.rel(layout.single_blend())
     else:

@@ -35,7 +35,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import bake, batch, render, scene_setup
+from . import batch, keys, render, scene_setup
 from ..sim_core.config import STRATEGIES, CatchConfig
 from ..sim_core.model import BallSpec
 from ..sim_core.throws import TIERS, ThrowSpec
@@ -317,7 +317,7 @@ def strip_frames(result, n: int = 5) -> list[int]:
     pelvis = np.asarray(result.body_pos)[:, 0]
     near = np.nonzero(np.hypot(*(ball - pelvis)[:, :2].T) <= STRIP_SPAN)[0]
     first = int(near[0]) if len(near) else 0
-    last = bake.catch_frame_index(result)
+    last = keys.catch_frame_index(result)
     if last is None:
         hands = [result.body_names.index(h) for h in ("hand.L", "hand.R")]
         gap = np.linalg.norm(np.asarray(result.body_pos)[:, hands] - ball[:, None], axis=-1).min(axis=1)
@@ -466,7 +466,7 @@ def time_generate(repeat: int = 3) -> dict:
         if r != {'FINISHED'}:
             raise RuntimeError("generate was cancelled: " + context.scene.catch_motion.last_result)
     action = context.view_layer.objects.active.animation_data.action
-    info = json.loads(action[bake.RESULT_PROPERTY])
+    info = json.loads(action[keys.RESULT_PROPERTY])
     frames = context.scene.frame_end - context.scene.frame_start + 1
     return {"generate_seconds": round(float(np.median(times)), 4), "generate_runs": [round(t, 4) for t in times],
             "take_seconds": round(frames / 30.0, 3), "take_outcome": info["outcome"]}

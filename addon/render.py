@@ -214,7 +214,7 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     rot = np.array(armature.matrix_world.to_3x3().normalized(), dtype=float)
     frame_camera(camera, framing_points(armature, result, frames, span), width / height, rotation=rot)
     if trail:
-        from .bake import catch_frame_index
+        from .keys import catch_frame_index
         ball_trail(scene, armature, result, end_frame=catch_frame_index(result))
 
 

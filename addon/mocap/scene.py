@@ -16,14 +16,13 @@ import numpy as np
 from mathutils import Matrix
 
 from ...sim_core import mocap_fit
+from ..keys import RESULT_PROPERTY, TAKE_PROPERTY, action_fcurves, object_fcurves, set_keys, write_action
 from ..scene_setup import fill_mesh, material
 from . import bonemap, bvh, metrics
 
 MOCAP_PROPERTY = "catch_motion_mocap"        # JSON on the imported armature: source, map, scale, catch
 COMPARE_PROPERTY = "catch_motion_compare"    # JSON summary of the last comparison, on the same object
-RESULT_PROPERTY = "catch_motion_result"      # written by the add-on's baking on every take's action
 METRIC_PREFIX = "cm_"                        # animated custom properties: cm_mpjpe_cm, cm_err_hand.L_cm, ...
-_SLOTTED = bpy.app.version >= (4, 4, 0)
 
 
 # ---- reading the scene -------------------------------------------------------------------------------
@@ -246,39 +245,16 @@ def add_ball_track(context, arm, ball_csv, *, radius: float = 0.12) -> bpy.types
     fill_mesh(mesh, bm, material("Catch Mocap Ball", (0.9, 0.45, 0.1, 1.0)))
     ball = bpy.data.objects.new(name, mesh)
     ball.parent = arm
-    ball["catch_motion_take"] = arm.name
+    ball[TAKE_PROPERTY] = arm.name
     for coll in arm.users_collection:
         coll.objects.link(ball)
-    action = bpy.data.actions.new(name)
-    ad = ball.animation_data_create()
-    ad.action = action
     frames = 1.0 + info["frame_shift"] + track.times * fps(context.scene)
-    if _SLOTTED:
-        from bpy_extras.anim_utils import action_ensure_channelbag_for_slot
-        slot = action.slots.new(id_type='OBJECT', name=ball.name)
-        ad.action_slot = slot
-        fcurves = action_ensure_channelbag_for_slot(action, slot).fcurves
-        new = lambda i: fcurves.new("location", index=i, group_name="Ball")  # noqa: E731
-    else:
-        new = lambda i: action.fcurves.new("location", index=i, action_group="Ball")  # noqa: E731
-    for i in range(3):
-        fc = new(i)
-        co = np.column_stack([frames, track.pos[:, i]]).astype(np.float32)
-        fc.keyframe_points.add(len(co))
-        fc.keyframe_points.foreach_set("co", co.ravel())
-        fc.update()
+    write_action(bpy.data.actions.new(name), ball, frames,
+                 [("location", i, "Ball", track.pos[:, i]) for i in range(3)], linear=False)
     return ball
 
 
-# ---- action helpers (4.2 legacy actions and 4.4+ slotted actions) -----------------------------------
-
-def action_fcurves(action) -> list:
-    """All F-curves of ``action`` (every slot's channelbag on 4.4+)."""
-    if _SLOTTED and getattr(action, "layers", None):
-        return [fc for layer in action.layers for strip in layer.strips
-                for bag in strip.channelbags for fc in bag.fcurves]
-    return list(action.fcurves)
-
+# ---- action helpers ----------------------------------------------------------------------------------
 
 def shift_action(action, frames: float) -> None:
     """Move every key of ``action`` by ``frames`` (float) scene frames."""
@@ -294,29 +270,10 @@ def shift_action(action, frames: float) -> None:
         fc.update()
 
 
-def _fcurve_factory(obj):
-    """new(data_path, group) -> an empty FCurve in ``obj``'s action (its slot's channelbag on 4.4+)."""
-    ad = obj.animation_data or obj.animation_data_create()
-    if ad.action is None:
-        ad.action = bpy.data.actions.new(f"{obj.name}.metrics")
-    action = ad.action
-    if _SLOTTED:
-        from bpy_extras.anim_utils import action_ensure_channelbag_for_slot
-        slot = ad.action_slot
-        if slot is None:
-            slot = action.slots.new(id_type='OBJECT', name=obj.name)
-            ad.action_slot = slot
-        bag = action_ensure_channelbag_for_slot(action, slot)
-        fcurves = bag.fcurves
-        return fcurves, lambda path, group: fcurves.new(path, index=0, group_name=group)
-    return action.fcurves, lambda path, group: action.fcurves.new(path, index=0, action_group=group)
-
-
 def write_metric_keys(obj, frames, columns: dict, group: str = "Mocap metrics") -> list:
     """Key custom properties ``obj[name]`` = values at scene ``frames`` (F,) for each name -> (F,) array in
     ``columns`` (NaN frames are not keyed). Old curves of the same names are replaced. Returns the names."""
-    fcurves, new = _fcurve_factory(obj)
-    linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
+    fcurves, new = object_fcurves(obj)
     frames = np.asarray(frames, dtype=float)
     for name, values in columns.items():
         values = np.asarray(values, dtype=float)
@@ -328,13 +285,7 @@ def write_metric_keys(obj, frames, columns: dict, group: str = "Mocap metrics") 
             fcurves.remove(old)
         if not ok.any():
             continue
-        fc = new(path, group)
-        co = np.empty((int(ok.sum()), 2), dtype=np.float32)
-        co[:, 0], co[:, 1] = frames[ok], values[ok]
-        fc.keyframe_points.add(len(co))
-        fc.keyframe_points.foreach_set("co", co.ravel())
-        fc.keyframe_points.foreach_set("interpolation", [linear] * len(co))
-        fc.update()
+        set_keys(new(path, group), frames[ok], values[ok])
     obj.update_tag()   # new ID properties reach the evaluated copy only after a tag; then animation drives them
     return list(columns)
 

@@ -8,7 +8,7 @@ import's 90 degree turn and 0.01 scale, say) nor its bone rolls matter.
 ``bake_retargeted_take`` computes the bone poses with ``solve.retarget`` (plain numpy), turns them into
 each mapped pose bone's local rotation with Blender's own evaluation of the rig, one body level at a time
 (so bones whose parents are driven by constraints, as Rigify's FK controls are, come out right), and writes
-one new Action with ``bake.write_action``. Unmapped bones get no keys. The previous action is kept (fake
+one new Action with ``keys.write_action``. Unmapped bones get no keys. The previous action is kept (fake
 user); bone rest poses and rolls are not touched.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 from mathutils import Euler, Matrix, Quaternion, Vector
 
 from ...sim_core.model import BODY_NAMES, PARENT, load_model, skeleton
-from .. import bake
+from .. import bake, keys
 from . import solve
 
 LEFT = ("upper_arm.L", "thigh.L")
@@ -200,7 +200,7 @@ def _euler_keys(quats: np.ndarray, mode: str) -> np.ndarray:
 
 def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *, tolerance: float = 0.0,
                    properties: dict | None = None) -> list:
-    """The F-curves of a take for ``bake.write_action``: rotation (quaternion, or Euler in the bone's own
+    """The F-curves of a take for ``keys.write_action``: rotation (quaternion, or Euler in the bone's own
     mode) of every mapped bone, location of the root, constant keys of the preset's properties. With
     ``tolerance`` > 0 each bone keeps only the frames that ``solve.reduce_keys`` needs (quaternion
     components and metres; radians for Euler)."""
@@ -233,7 +233,7 @@ def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *,
 def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "", properties: dict | None = None,
                          scene=None, context=None, frame: Matrix | None = None, frame_start: int | None = None,
                          name: str | None = None, options: solve.RetargetOptions = solve.RetargetOptions(),
-                         key_tolerance: float = 0.0) -> bake.Take:
+                         key_tolerance: float = 0.0) -> keys.Take:
     """Bake ``result`` onto the foreign ``armature`` as a new take (action, ball, markers); returns the Take.
 
     bones: body -> bone name of the rig (all 15, see ``presets.match``); properties: the preset's
@@ -244,33 +244,37 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
     """
     context = context or bpy.context
     scene = scene or context.scene
-    bake.check_result(result)
+    plan = keys.plan_take(result, scene, frame_start=frame_start, name=name)
     missing = [f"{bones.get(b)} ({b})" for b in BODY_NAMES if bones.get(b) not in armature.data.bones]
     if missing:
         raise ValueError(f"armature '{armature.name}' lacks the bones {', '.join(missing)}")
     if not (math.isfinite(key_tolerance) and key_tolerance >= 0):
         raise ValueError(f"key tolerance {key_tolerance!r} must be 0 or more")
     frame = frame if frame is not None else catcher_frame(armature, bones)
-    frame_start = scene.frame_start if frame_start is None else int(frame_start)
-    name = name or bake.next_take_name()
-    n = len(result.times)
-    frames = frame_start + np.arange(n, dtype=float)
-    catch_index = bake.catch_frame_index(result)
-    catch_frame = None if catch_index is None else frame_start + catch_index
+    poses, channels, errors = _solve_on_rest(armature, result, bones, frame, properties or {}, context, options)
+    action = keys.new_take_action(plan, armature, channel_curves(armature, bones, channels, plan.frames,
+                                                                 tolerance=key_tolerance, properties=properties))
+    action[RETARGET_PROPERTY] = preset_key
+    info = keys.result_info(result, plan)
+    info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
+                        "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance,
+                        "proportions": poses.proportions, "max_lean_deg": round(math.degrees(poses.max_lean), 2),
+                        "max_joint_error": round(max(errors.values()), 4),
+                        "worst_bone": bones[max(errors, key=errors.get)]}
+    return keys.finish_take(scene, armature, result, plan, action, info,
+                            parent_inverse=armature.matrix_world.inverted() @ frame)
 
-    ad = armature.animation_data
-    previous = ad.action if ad else None
-    previous_slot = getattr(ad, "action_slot", None) if ad else None
-    if previous is not None:
-        previous.use_fake_user = True
-        ad.action = None                 # the old take must not drive the bones while we solve
-    saved_props = {}
-    for bone, props in (properties or {}).items():
+
+def _rest_mapped_channels(armature, bones: dict, properties: dict) -> dict:
+    """Set the preset's ``properties`` ({pose bone: {property: value}}) and the mapped bones' channels to
+    rest (unmapped bones keep their pose); returns the properties' old values to restore afterwards."""
+    saved = {}
+    for bone, props in properties.items():
         pb = armature.pose.bones.get(bone)
         for prop, value in (props.items() if pb is not None else ()):
-            saved_props[(bone, prop)] = pb.get(prop)
+            saved[(bone, prop)] = pb.get(prop)
             pb[prop] = type(pb[prop])(value) if prop in pb else value
-    for body in BODY_NAMES:                 # mapped channels to rest; unmapped bones keep their pose
+    for body in BODY_NAMES:
         pb = armature.pose.bones[bones[body]]
         pb.location = (0.0, 0.0, 0.0)
         pb.scale = (1.0, 1.0, 1.0)
@@ -278,39 +282,30 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
             pb.rotation_mode = 'QUATERNION'
         pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
         pb.rotation_euler = (0.0, 0.0, 0.0)
+    return saved
+
+
+def _solve_on_rest(armature, result, bones: dict, frame: Matrix, properties: dict, context, options):
+    """(solve.Retargeted, local channels, body -> joint error m) of ``result`` on the rig, solved with the
+    previous take unassigned (it must not drive the bones meanwhile) and the mapped channels at rest. On an
+    error the rig is left on its previous take."""
+    previous, previous_slot = keys.keep_previous_action(armature)
+    if previous is not None:
+        armature.animation_data.action = None
+    saved_props = _rest_mapped_channels(armature, bones, properties)
     context.view_layer.update()
     try:
         poses = solve.retarget(result, rig_rest(armature, bones, frame, posed=True), source_tails(), options)
         errors = {}
         channels = solve_local_poses(armature, bones, poses, frame, context=context, errors=errors)
     except Exception:
-        if previous is not None:         # leave the rig on its old take
-            ad.action = previous
+        if previous is not None:
+            armature.animation_data.action = previous
             if previous_slot is not None:
-                ad.action_slot = previous_slot
+                armature.animation_data.action_slot = previous_slot
         raise
     finally:
         for (bone, prop), value in saved_props.items():
             if value is not None:
                 armature.pose.bones[bone][prop] = value
-
-    action = bpy.data.actions.new(name)
-    action.use_fake_user = True
-    bake.write_action(action, armature, frames, channel_curves(armature, bones, channels, frames,
-                                                               tolerance=key_tolerance, properties=properties))
-    info = bake.result_info(result, take=name, frame_start=frame_start, catch_frame=catch_frame)
-    info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
-                        "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance,
-                        "proportions": poses.proportions, "max_lean_deg": round(math.degrees(poses.max_lean), 2),
-                        "max_joint_error": round(max(errors.values()), 4),
-                        "worst_bone": bones[max(errors, key=errors.get)]}
-    action[bake.RESULT_PROPERTY] = json.dumps(info)
-    action[RETARGET_PROPERTY] = preset_key
-
-    parent_inverse = armature.matrix_world.inverted() @ frame
-    ball, ball_action = bake.add_take_ball(name, result, armature, frames, parent_inverse=parent_inverse)
-    markers = bake.add_take_markers(scene, name, result, frame_start, catch_frame)
-    scene.frame_start = frame_start
-    scene.frame_end = frame_start + n - 1
-    return bake.Take(name=name, action=action, ball=ball, ball_action=ball_action, frame_start=frame_start,
-                     frame_end=frame_start + n - 1, catch_frame=catch_frame, markers=markers)
+    return poses, channels, errors
