@@ -1,14 +1,12 @@
 """Run a Catch Motion command-line command with the bpy module: ``python tools/blender_cli.py <command> ...``.
 
 The same entry as ``blender -b -c catch_motion <command> ...`` in a real Blender (``addon/cli.py``'s
-``main(argv)``); the bpy module has no ``-c`` dispatch, so this script does what Blender would do first:
-
-- points ``BLENDER_USER_RESOURCES`` at a throwaway folder before importing bpy, so nothing depends on (or
-  changes) the user's own Blender preferences and extensions;
-- registers the repository as a development extension repository "dev" (a temporary folder holding a
-  symlink ``catch_motion`` -> the repository root) and enables ``bl_ext.dev.catch_motion``, so the add-on
-  is imported exactly as an installed extension would be;
-- calls ``main(argv)`` and exits with its code (0 ok, 1 some takes failed, 2 usage error).
+``main(argv)``); the bpy module has no ``-c`` dispatch, so this script does what Blender would do first
+(``tools/bpy_bootstrap.py``): a throwaway ``BLENDER_USER_RESOURCES`` folder before bpy is imported, the
+repository registered as the development extension repository "dev", ``bl_ext.dev.catch_motion``
+enabled. Then it calls ``main(argv)`` and exits with its code (0 ok, 1 some takes failed, 2 usage error,
+130 interrupted by SIGINT, 143 stopped by SIGTERM). The throwaway folder (``catch_motion_cli_*``) is
+removed however the command ends.
 
 Used by ``make demo``, ``make bench`` and ``make blender ARGS="..."``.
 """
@@ -17,33 +15,34 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import sys
 import tempfile
 
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ADDON_MODULE = "bl_ext.dev.catch_motion"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bpy_bootstrap  # noqa: E402
+
+
+def _stop(signum, frame):
+    """SIGTERM handler: raise, so every ``finally`` (temporary folders, worker processes) runs."""
+    raise KeyboardInterrupt(f"stopped by signal {signum}")
 
 
 def main(argv: list[str]) -> int:
     tmp = tempfile.mkdtemp(prefix="catch_motion_cli_")
+    signal.signal(signal.SIGTERM, _stop)
     try:
-        os.environ["BLENDER_USER_RESOURCES"] = os.path.join(tmp, "user")
-        import bpy  # noqa: F401  (after BLENDER_USER_RESOURCES)
-        import addon_utils
-
-        repo_dir = os.path.join(tmp, "repo")
-        os.makedirs(repo_dir)
-        os.symlink(REPO_ROOT, os.path.join(repo_dir, "catch_motion"))
-        bpy.context.preferences.extensions.repos.new(name="dev", module="dev", custom_directory=repo_dir,
-                                                     source='USER')
-        errors = []
-        mod = addon_utils.enable(ADDON_MODULE, default_set=True, handle_error=errors.append)
-        if errors or mod is None:
-            print(f"error: could not enable the Catch Motion add-on: {errors!r}", file=sys.stderr)
+        try:
+            bpy_bootstrap.start(tmp, keep_existing=False)
+        except RuntimeError as e:
+            print(f"error: could not enable the Catch Motion add-on: {e}", file=sys.stderr)
             return 1
         from importlib import import_module
 
-        return int(import_module(ADDON_MODULE + ".addon.cli").main(argv))
+        return int(import_module(bpy_bootstrap.ADDON_MODULE + ".addon.cli").main(argv))
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
     finally:
         sys.stdout.flush()
         shutil.rmtree(tmp, ignore_errors=True)

@@ -15,7 +15,6 @@ user); bone rest poses and rolls are not touched.
 from __future__ import annotations
 
 import functools
-import json
 import math
 
 import bpy

@@ -1,12 +1,12 @@
 """The built extension zip installs, enables and runs in Blender (the bpy module).
 
-The zips are built once per test session with ``tools/build_extension.py`` (Blender's own
+The zips are built once per test run with ``tools/build_extension.py`` (Blender's own
 ``blender_ext.py build --split-platforms`` from the bpy package of the interpreter running pytest, so
 under .venv42 the 4.2 LTS builder is exercised too). Set ``CATCH_MOTION_EXTENSION_DIST`` to a folder
 that already holds the zips to skip the build.
 
-Every bpy session runs in a fresh subprocess with ``BLENDER_USER_RESOURCES`` pointing at a temporary
-folder, so nothing touches the real user's Blender and each test session starts from a clean slate.
+Every bpy process runs in a fresh subprocess with ``BLENDER_USER_RESOURCES`` pointing at a temporary
+folder, so nothing touches the real user's Blender and each test run starts from a clean slate.
 Inside it the test venv's own ``mujoco`` is hidden, so ``import mujoco`` can only succeed through the
 wheel that the extension installed (as in a real Blender, which has no other copy).
 """
@@ -118,7 +118,7 @@ _PROBE = textwrap.dedent(r'''
 
 @pytest.fixture(scope="session")
 def dist_dir(tmp_path_factory) -> str:
-    """A folder with the freshly built zips (built once per test session)."""
+    """A folder with the freshly built zips (built once per test run)."""
     given = os.environ.get("CATCH_MOTION_EXTENSION_DIST")
     if given:
         return given

@@ -1,7 +1,7 @@
 """Retargeting the simulated catch onto foreign rigs through ``catch_motion.generate``.
 
 Two rigs: a Rigify rig generated here from Blender's human metarig (Rigify is a core add-on; generated
-once per test session and reused) and a Mixamo-named armature built here the way an FBX import leaves it
+once per test run and reused) and a Mixamo-named armature built here the way an FBX import leaves it
 (bones in centimetres, Y up, object turned 90 degrees about X and scaled 0.01, arbitrary bone rolls, an
 idle action already assigned). For each: the bake succeeds, every mapped bone is keyed, the old action is
 kept, at the catch frame the rig's hand holds the ball (within 5 cm of the hand bone) and the planted feet

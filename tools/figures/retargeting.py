@@ -1,7 +1,7 @@
 """Make the figure of docs/retargeting.md: a catch retargeted onto a Rigify character, as a strip of
 Workbench renders (bpy module).
 
-    .venv/bin/python docs/retargeting.py [--out docs/img/retarget_rigify_strip.png]
+    .venv/bin/python tools/figures/retargeting.py [--out docs/img/retarget_rigify_strip.png]
 
 A Rigify rig is generated from Blender's human metarig; a plain mannequin (one capsule per deform bone,
 weighted to it) stands in for a character mesh. The throw is placed in the rig's catcher frame and the
@@ -14,33 +14,24 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-PKG = "bl_ext.dev.catch_motion"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import bpy_bootstrap  # noqa: E402  (tools/bpy_bootstrap.py)
+
+ROOT = Path(bpy_bootstrap.REPO_ROOT)
+PKG = bpy_bootstrap.ADDON_MODULE
 FACE = ("eye", "lid", "brow", "ear", "nose", "lip", "cheek", "jaw", "chin", "tongue", "teeth", "forehead",
         "temple", "breast")
 
 
 def _setup_bpy():
-    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="catch_motion_docs_"))
-    import bpy  # noqa: I001  (bpy first: it puts addon_utils on the path)
-    import addon_utils
-
-    repo = tempfile.mkdtemp(prefix="catch_motion_repo_")
-    os.symlink(ROOT, os.path.join(repo, "catch_motion"))
-    bpy.context.preferences.extensions.repos.new(name="dev", module="dev", custom_directory=repo, source='USER')
-    addon_utils.enable("rigify", default_set=True)
-    errors = []
-    addon_utils.enable(PKG, default_set=True, handle_error=errors.append)
-    if errors:
-        raise SystemExit(f"enabling {PKG} failed: {errors}")
-    return bpy
+    """bpy with Rigify and Catch Motion enabled (``tools/bpy_bootstrap.py``)."""
+    return bpy_bootstrap.start(addons=("rigify", PKG))
 
 
 def rigify_rig(bpy):

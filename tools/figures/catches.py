@@ -2,7 +2,7 @@
 Figs. 6.3-6.5), each generated with the panel's "Generate Catch" operator on the bundled catcher and
 rendered as a strip of Workbench frames (bpy module).
 
-    .venv/bin/python docs/catches.py [--seed 2027] [--out-dir docs/img]
+    .venv/bin/python tools/figures/catches.py [--seed 2027] [--out-dir docs/img]
 
 The throws are the first ones of the standard suite with suite seed ``--seed`` (not a test or tuning
 seed) that the planner gives the wanted hands in the wanted tier and that are caught; the script says
@@ -22,7 +22,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from retargeting import PKG, _setup_bpy  # noqa: E402  (the docs scripts share the bpy setup)
+from retargeting import PKG, ROOT, _setup_bpy  # noqa: E402  (the figure scripts share the bpy setup)
 from walking import catcher_scene, stage_strip  # noqa: E402
 
 CATCHES = {   # name: (planned hands, tiers it may come from, camera direction)
@@ -82,7 +82,7 @@ def strip(bpy, sim, name: str, index: int, st, direction, out: Path, seed: int) 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=2027, help="suite seed the throws come from")
-    p.add_argument("--out-dir", default="docs/img")
+    p.add_argument("--out-dir", default=str(ROOT / "docs" / "img"))
     args = p.parse_args(argv)
     bpy = _setup_bpy()
     sim = type("sim", (), {m: importlib.import_module(f"{PKG}.sim_core.{m}")

@@ -2,7 +2,7 @@
 spot, each baked with the panel's "Walk to Target" operator on the bundled catcher and rendered as a strip
 of Workbench frames (bpy module).
 
-    .venv/bin/python docs/walking.py [--out-dir docs/img]
+    .venv/bin/python tools/figures/walking.py [--out-dir docs/img]
 
 Each walk moves the target empty (and, for the turn, rotates it and asks the operator to end facing it),
 exactly as an animator would. The same walk is simulated again (it is deterministic) to frame the camera.
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from retargeting import PKG, _setup_bpy  # noqa: E402  (the docs scripts share the bpy setup)
+from retargeting import PKG, ROOT, _setup_bpy  # noqa: E402  (the figure scripts share the bpy setup)
 
 WALKS = {   # name: (target x, y in the catcher frame m, heading deg or None, camera direction)
     "walk_forward": ((0.0, -1.5), None, (1.0, 0.0, 0.15)),      # seen from its left side
@@ -85,7 +85,7 @@ def strip(bpy, name: str, xy, heading, direction, out: Path) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out-dir", default="docs/img")
+    p.add_argument("--out-dir", default=str(ROOT / "docs" / "img"))
     args = p.parse_args(argv)
     bpy = _setup_bpy()
     out = Path(args.out_dir)

@@ -1,7 +1,7 @@
 """Make the figures of docs/mocap_comparison.md: the metric table of both reference clips and the
 side-by-side picture (Workbench render with the bpy module).
 
-    .venv/bin/python docs/mocap_comparison.py            # prints the JSON of each run and the table
+    .venv/bin/python tools/figures/mocap_comparison.py            # prints the JSON of each run and the table
 
 It runs the same ``compare`` function as the command line (``addon/mocap/cli.py``) and, for the
 picture, the same scene functions as the panel's operators.
@@ -11,15 +11,17 @@ from __future__ import annotations
 
 import importlib
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import bpy_bootstrap  # noqa: E402  (tools/bpy_bootstrap.py)
+
+ROOT = Path(bpy_bootstrap.REPO_ROOT)
 DATA = ROOT / "tests" / "data" / "mocap"
 IMG = ROOT / "docs" / "img"
-PKG = "bl_ext.dev.catch_motion"
+PKG = bpy_bootstrap.ADDON_MODULE
 
 RUNS = {
     "SkillMimic 013 (ball track, throw fitted and reproduced)":
@@ -29,18 +31,6 @@ RUNS = {
         ["--mocap", str(DATA / "cmu_141_11_throw_catch_60fps.bvh"), "--reproduce", "--flight-time", "1.0",
          "--ball-mass", "0.3", "--ball-radius", "0.09", "--scale-by-height", "--json"],
 }
-
-
-def bpy_with_dev_repo():
-    """Import bpy with a throwaway user folder and the repository registered as extension repo "dev"."""
-    tmp = tempfile.mkdtemp(prefix="catch_motion_docs_")
-    os.environ.setdefault("BLENDER_USER_RESOURCES", os.path.join(tmp, "user"))
-    import bpy
-    repo = os.path.join(tmp, "repo")
-    os.makedirs(repo)
-    os.symlink(ROOT, os.path.join(repo, "catch_motion"))
-    bpy.context.preferences.extensions.repos.new(name="dev", module="dev", custom_directory=repo, source='USER')
-    return bpy
 
 
 def table(results: dict) -> str:
@@ -88,10 +78,6 @@ def render_side_by_side(bpy, path: Path) -> dict:
     bonemap = importlib.import_module(PKG + ".addon.mocap.bonemap")
     setup = importlib.import_module(PKG + ".addon.scene_setup")
     bake = importlib.import_module(PKG + ".addon.bake")
-    import addon_utils
-    addon_utils.enable(PKG, default_set=True)
-    if not hasattr(bpy.types.Scene, "catch_motion_mocap"):   # until the add-on's register() calls it
-        importlib.import_module(PKG + ".addon.mocap").register()
 
     bvh, ball = DATA / "skillmimic_catch_013.bvh", DATA / "skillmimic_catch_013_ball.csv"
     take_file = Path(tempfile.mkdtemp()) / "take.npz"
@@ -162,7 +148,7 @@ def render_side_by_side(bpy, path: Path) -> dict:
 
 
 def main() -> int:
-    bpy = bpy_with_dev_repo()
+    bpy = bpy_bootstrap.start()
     cli = importlib.import_module(PKG + ".addon.mocap.cli")
     results = {}
     for name, argv in RUNS.items():
