@@ -1,6 +1,6 @@
 """A simulation worker process for ``batch --jobs K`` and ``sweep --jobs K``; never imports bpy.
 
-Started by ``batch.WorkerPool`` as ``<python> sim_worker.py <extension root>``, with the parent's
+Started by ``workers.WorkerPool`` as ``<python> sim_worker.py <extension root>``, with the parent's
 module search path in ``PYTHONPATH`` (so numpy and mujoco resolve as in the parent: Blender's bundled
 copies or the extension's wheels). It imports ``sim_core`` as a top-level package from the extension
 root (sim_core uses only relative imports inside itself, so this is the same code the add-on runs as
@@ -20,6 +20,7 @@ Protocol, one JSON object per line:
 from __future__ import annotations
 
 import json
+import signal
 import sys
 import time
 
@@ -47,5 +48,6 @@ def serve(stdin, stdout) -> None:
 
 
 if __name__ == "__main__":
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C reaches the whole group: the parent stops us
     sys.path[0] = sys.argv[1]     # the extension root instead of this script's folder (addon/)
     serve(sys.stdin, sys.stdout)

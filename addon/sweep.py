@@ -15,11 +15,14 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from . import batch
-from .scene_setup import material
 from ..sim_core.config import CatchConfig
 from ..sim_core.model import load_model, skeleton
 from ..sim_core.throws import ThrowSpec
+from .batch_jobs import TakeJob
+from .batch_scenes import fresh_file
+from .cli_common import log
+from .scene_setup import material
+from .workers import simulate_all
 
 # (key, label, colour) in legend order; the key is "<outcome>" or "caught_<strategy>".
 CATEGORIES = (
@@ -78,12 +81,12 @@ def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy:
     for iz, z in enumerate(zs):
         for ix, x in enumerate(xs):
             throw = ThrowSpec.aimed(release, (float(x), float(depth), float(z)), float(flight_time))
-            tjobs.append(batch.TakeJob(name=f"z{iz:03d}_x{ix:03d}", throw=throw, seed=seed, strategy=strategy,
+            tjobs.append(TakeJob(name=f"z{iz:03d}_x{ix:03d}", throw=throw, seed=seed, strategy=strategy,
                                        info={"x": float(x), "z": float(z)}, schedule=schedule, policy=policy))
     cells = {}
     with tempfile.TemporaryDirectory(prefix="catch_sweep_") as tmp:
         npz = {j.name: Path(tmp) / f"{j.name}.npz" for j in tjobs}
-        for k, (job, result, error) in enumerate(batch.simulate_all(tjobs, npz, fps=fps, workers=jobs), 1):
+        for k, (job, result, error) in enumerate(simulate_all(tjobs, npz, fps=fps, workers=jobs), 1):
             if error is None:
                 cell = {"outcome": result.outcome, "strategy": result.strategy, "reason": result.reason,
                         "catch_time": result.catch_time}
@@ -91,7 +94,7 @@ def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy:
                 cell = {"outcome": "failed", "strategy": "", "reason": error, "catch_time": None}
             cells[job.name] = {**job.info, **cell}
             if k % 10 == 0 or k == len(tjobs):
-                batch.log(f"sweep: {k}/{len(tjobs)} cells")
+                log(f"sweep: {k}/{len(tjobs)} cells")
     grid = [[cells[f"z{iz:03d}_x{ix:03d}"] for ix in range(len(xs))] for iz in range(len(zs))]
     return SweepResult(np.asarray(xs), np.asarray(zs), grid, float(flight_time), tuple(release))
 
@@ -155,7 +158,7 @@ def _stick_figure(scene, z_min: float, y=-0.03):
 
 def draw_map(sweep: SweepResult, out_png, *, width: int = 1400) -> str:
     """Render ``sweep`` as a PNG at ``out_png`` (in a fresh file; the open file is replaced)."""
-    batch.fresh_file()
+    fresh_file()
     scene = bpy.context.scene
     xs, zs = sweep.xs, sweep.zs
     dx = float(xs[1] - xs[0]) if len(xs) > 1 else 0.25

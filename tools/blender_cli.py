@@ -24,8 +24,8 @@ import bpy_bootstrap  # noqa: E402
 
 
 def _stop(signum, frame):
-    """SIGTERM handler: raise, so every ``finally`` (temporary folders, worker processes) runs."""
-    raise KeyboardInterrupt(f"stopped by signal {signum}")
+    """SIGTERM handler while bpy starts (the command installs its own): exit through every ``finally``."""
+    raise SystemExit(128 + signum)
 
 
 def main(argv: list[str]) -> int:
@@ -43,6 +43,8 @@ def main(argv: list[str]) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except SystemExit as e:
+        return int(e.code or 0)
     finally:
         sys.stdout.flush()
         shutil.rmtree(tmp, ignore_errors=True)

@@ -174,14 +174,11 @@ def test_throw_list_and_a_failed_take(cli, core, capfd, tmp_path, monkeypatch):
      "missing.npz"),
     (["frobnicate"], "invalid choice"),
     ([], "give a command"),
-    (["train"], "not available"),
 ])
 def test_bad_arguments_exit_2_with_one_line(cli, capfd, tmp_path, argv, words):
     (tmp_path / "file.txt").write_text("not a folder")
     (tmp_path / "bad.json").write_text(json.dumps([{"release": [0, -6, 1.6], "arrival": [0, 0, 1.2],
                                                     "flight_time": 1.0}, {"release": [0, -6, 1.6]}]))
-    if argv == ["train"] and cli._core_has("train"):
-        pytest.skip("sim_core has train now")
     code, info, err = run(cli, capfd, *[a.replace("{tmp}", str(tmp_path)) for a in argv])
     assert code == 2
     lines = [line for line in err.splitlines() if line.strip()]
@@ -274,4 +271,4 @@ def test_delegated_commands(cli, capfd):
     assert code == 2 and "error" in info
     code = cli.main(["train", "--help"])
     capfd.readouterr()
-    assert code == (0 if cli._core_has("train") else 2)   # sim_core's train parser, or "not available yet"
+    assert code == 0                                     # sim_core's train parser
