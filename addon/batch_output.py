@@ -197,6 +197,13 @@ def _not_a_folder(path: Path) -> str:
     return f"cannot write into {str(path)!r}: it is a file, not a folder; remove it or choose another --out"
 
 
+def check_files(paths) -> None:
+    """ValueError with a one-line message if one of the file ``paths`` is a folder."""
+    for path in paths:
+        if Path(path).is_dir():
+            raise ValueError(f"cannot write {str(path)!r}: it is a folder; remove it or choose another --out")
+
+
 def check_outputs(layout: Layout, names: list[str], opts: BatchOptions) -> None:
     """Before any work: ValueError with a one-line message if a path the run writes cannot be written (a
     file where a folder goes, a folder where a file goes, a read-only folder); creates the folder."""
@@ -212,9 +219,7 @@ def check_outputs(layout: Layout, names: list[str], opts: BatchOptions) -> None:
             files.append(layout.video(name))
         elif opts.render and layout.frames(name).exists() and not layout.frames(name).is_dir():
             raise ValueError(_not_a_folder(layout.frames(name)))
-    for path in files:
-        if path.is_dir():
-            raise ValueError(f"cannot write {str(path)!r}: it is a folder; remove it or choose another --out")
+    check_files(files)
     for folder in folders[:2]:
         check_writable(folder)
 

@@ -112,6 +112,7 @@ def parser() -> argparse.ArgumentParser:
     add_sim(g, seed_help="simulation seed (with --suite-seed, default: the suite's own)")
     g.add_argument("--out", default="out", help="output folder")
     g.add_argument("--name", type=check_name, default=None, help="take name (default: 'take' or the suite name)")
+    g.add_argument("--overwrite", action="store_true", help="replace a take of the same name in --out")
     add_render(g)
     g.set_defaults(run=cmd_generate)
 
@@ -187,12 +188,10 @@ def main(argv=None) -> int:
         log(f"error: {msg}")
         EMITTED.append({"error": msg})
         code = 2
-    except Terminated:
-        log("stopped (SIGTERM)")
-        code = 143
-    except KeyboardInterrupt:
-        log("interrupted")
-        code = 130
+    except KeyboardInterrupt as e:
+        code, msg = (143, "stopped by SIGTERM") if isinstance(e, Terminated) else (130, "interrupted")
+        log(msg)
+        EMITTED.append({"error": msg})
     except Exception as e:  # noqa: BLE001 - a bug, not a user error: keep the traceback for the report
         import traceback
         traceback.print_exc()

@@ -11,7 +11,7 @@ from ..sim_core.model import BallSpec
 from ..sim_core.throws import TIERS, ThrowSpec
 from . import batch, scene_setup
 from .batch_jobs import BatchOptions, TakeJob, list_jobs, suite_jobs
-from .batch_output import Layout, check_writable, finished_take, write_json
+from .batch_output import Layout, check_files, check_outputs, check_writable, finished_take, write_json
 from .cli_common import DEFAULT_FLIGHT, UsageError, default_throw, emit, log, render_opts, with_schedule
 
 
@@ -23,7 +23,7 @@ def job_from_args(a, name: str) -> TakeJob:
             raise UsageError("give either --suite-seed/--index or --release/--arrival/--flight-time, not both")
         job = suite_jobs(a.suite_seed, [a.index or 0], strategy=a.strategy)[0]
         return TakeJob(name=name or job.name, throw=job.throw, seed=job.seed if a.seed == 0 else a.seed,
-                             strategy=a.strategy, info=job.info, arrival=job.arrival, flight_time=job.flight_time)
+                       strategy=a.strategy, info=job.info, arrival=job.arrival, flight_time=job.flight_time)
     if a.index is not None:
         raise UsageError("--index needs --suite-seed")
     if a.velocity is not None:
@@ -38,7 +38,7 @@ def job_from_args(a, name: str) -> TakeJob:
     flight = a.flight_time if a.flight_time is not None else DEFAULT_FLIGHT
     throw = ThrowSpec.aimed(release, arrival, flight, ball)
     return TakeJob(name=name or "take", throw=throw, seed=a.seed, strategy=a.strategy,
-                         arrival=tuple(arrival), flight_time=float(flight))
+                   arrival=tuple(arrival), flight_time=float(flight))
 
 
 def batch_json(report: batch.BatchReport, opts: BatchOptions, command: str) -> dict:
@@ -50,10 +50,19 @@ def batch_json(report: batch.BatchReport, opts: BatchOptions, command: str) -> d
             "takes_per_minute": round(60.0 * made / report.seconds, 1) if report.seconds > 0 and made else None}
 
 
+def _refuse_overwrite(layout: Layout, name: str) -> None:
+    """UsageError naming the first file of take ``name`` that is already in the output folder."""
+    for path in (layout.blend(name), layout.json(name), layout.npz(name)):
+        if path.exists():
+            raise UsageError(f"{path} exists; pass --overwrite or choose another --out")
+
+
 def cmd_generate(a) -> int:
     job = with_schedule([job_from_args(a, a.name)], a)[0]
     opts = BatchOptions(out=Path(a.out), fps=a.fps, render=render_opts(a), jobs=1, summary_name=None,
-                              command="generate", flat=True)
+                        command="generate", flat=True)
+    if not a.overwrite:
+        _refuse_overwrite(Layout(opts.out, flat=True), job.name)
     report = batch.run_batch([job], opts)
     take = report.takes[0]
     out = {k: take.get(k) for k in ("name", "status", "outcome", "strategy", "reason", "catch_frame", "catch_time",
@@ -84,7 +93,7 @@ def cmd_batch(a) -> int:
         jobs = suite_jobs(a.seed, indices, tiers=tiers, strategy=a.strategy)
     jobs = with_schedule(jobs, a)
     opts = BatchOptions(out=Path(a.out), fps=a.fps, render=render_opts(a), single_file=a.single_file,
-                              blend_name=a.blend_name, resume=a.resume, jobs=a.jobs, summary_name=a.summary)
+                        blend_name=a.blend_name, resume=a.resume, jobs=a.jobs, summary_name=a.summary)
     if a.list:
         layout = Layout(opts.out, opts.blend_name)
         takes = [{"name": j.name, "seed": j.seed, **{k: j.info[k] for k in ("suite_seed", "index", "tier")
@@ -94,7 +103,7 @@ def cmd_batch(a) -> int:
         emit({"command": "batch", "list": True, "n": len(takes), "finished": sum(t["finished"] for t in takes),
               "takes": takes})
         return 0
-    check_writable(opts.out)
+    check_outputs(Layout(opts.out, opts.blend_name), [j.name for j in jobs], opts)
     log(f"batch: {len(jobs)} takes into {opts.out} ({a.jobs} worker{'s' if a.jobs > 1 else ''}"
         f"{', rendering with ' + a.engine if a.render else ''})")
     report = batch.run_batch(jobs, opts)
@@ -109,6 +118,7 @@ def cmd_sweep(a) -> int:
     if not 0.0 < a.flight_time <= 5.0:
         raise UsageError(f"--flight-time {a.flight_time:g} s must be above 0 and at most 5")
     out = Path(a.out)
+    check_files([out / f"{a.name}.png", out / f"{a.name}.json"])
     check_writable(out)
     for x in (xs[0], xs[-1]):                     # bad aims fail here, before any simulation
         for z in (zs[0], zs[-1]):

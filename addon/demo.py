@@ -14,7 +14,7 @@ import numpy as np
 from ..sim_core.result import PHASES
 from . import keys, render
 from .batch_jobs import TakeJob, job_config
-from .batch_output import check_writable
+from .batch_output import check_files, check_writable
 from .batch_scenes import build_take, fresh_file, save_blend
 from .cli_common import DEFAULT_FLIGHT, UsageError, default_throw, emit, log, with_schedule
 
@@ -44,10 +44,11 @@ def cmd_demo(a) -> int:
     if not 2 <= a.frames <= 12:
         raise UsageError(f"demo: --frames {a.frames} must be 2-12 (4-6 reads best)")
     out = Path(a.out)
+    check_files([out / "demo.blend", out / "demo.png"])
     check_writable(out)
     throw, arrival = default_throw()
     job = TakeJob(name="demo", throw=throw, seed=a.seed, strategy=a.strategy, arrival=arrival,
-                        flight_time=DEFAULT_FLIGHT)
+                  flight_time=DEFAULT_FLIGHT)
     job = with_schedule([job], a)[0]
     from ..sim_core.episode import simulate
     t0 = time.perf_counter()

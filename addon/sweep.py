@@ -82,7 +82,7 @@ def run_sweep(xs, zs, *, flight_time: float, release=(0.0, -6.0, 1.6), strategy:
         for ix, x in enumerate(xs):
             throw = ThrowSpec.aimed(release, (float(x), float(depth), float(z)), float(flight_time))
             tjobs.append(TakeJob(name=f"z{iz:03d}_x{ix:03d}", throw=throw, seed=seed, strategy=strategy,
-                                       info={"x": float(x), "z": float(z)}, schedule=schedule, policy=policy))
+                                 info={"x": float(x), "z": float(z)}, schedule=schedule, policy=policy))
     cells = {}
     with tempfile.TemporaryDirectory(prefix="catch_sweep_") as tmp:
         npz = {j.name: Path(tmp) / f"{j.name}.npz" for j in tjobs}
