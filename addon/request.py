@@ -26,7 +26,6 @@ from ..sim_core.model import BODY_NAMES, BallSpec
 from ..sim_core.throws import ThrowSpec
 from .scene_setup import CatchInputError, is_bundled_rig
 
-MAX_HAND_FORCE = 1000.0   # N: larger "max hand force" values are refused as absurd
 MAX_DISTANCE = 1.0e4      # m: a Thrower or Target farther than this from the catcher is refused
 UPRIGHT_TOLERANCE_DEG = 0.5   # how far the bundled catcher's up axis may lean from world +Z
 SCALE_TOLERANCE = 1e-3        # relative spread allowed between the three scale factors
@@ -140,7 +139,7 @@ def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_ma
         raise CatchInputError("Set a Thrower and a Target object in the Catch panel (Add Catcher makes both)")
     if thrower == target:
         raise CatchInputError(f"Thrower and Target are the same object '{thrower.name}'; pick two objects")
-    ball = BallSpec(_finite("Ball Mass", ball_mass), _finite("Ball Radius", ball_radius))
+    ball = BallSpec(_finite("Ball mass", ball_mass), _finite("Ball radius", ball_radius))
     release = _place(armature, thrower, "Thrower", frame)
     arrival = _place(armature, target, "Target", frame)
     return ThrowSpec.aimed(release, arrival, _finite("Flight Time", flight_time), ball)
@@ -164,6 +163,28 @@ def schedule_options(scene) -> dict:
     return {"schedule": settings.schedule.lower(), "policy": path}
 
 
+def _config_labels(scene, settings) -> dict:
+    """CatchConfig field -> (value, how the panel names it with its value) for the fields the panel sets."""
+    fps, f_max = scene_fps(scene), settings.f_max
+    return {"fps": (fps, f"The scene frame rate ({fps:g} fps)", "; change it in Output Properties > Frame Rate"),
+            "f_max": (f_max, f"Max Hand Force {f_max:.3g} N", ""),
+            "strategy": (settings.strategy.lower(), f"Hands '{settings.strategy}'", "")}
+
+
+def catch_config(scene, settings, **fields) -> CatchConfig:
+    """The CatchConfig of the panel's settings (and ``fields``). A value sim_core refuses is named as the
+    panel names it, with sim_core's requirement: "Max Hand Force 0 N must be above 0 and at most 1000 N"."""
+    labels = _config_labels(scene, settings)
+    for name, (value, label, hint) in labels.items():
+        try:
+            CatchConfig(**{name: value})
+        except ValueError as e:
+            text = str(e)
+            requirement = text[text.find("must be"):] if "must be" in text else f"is refused: {text}"
+            raise CatchInputError(f"{label} {requirement}{hint}") from None
+    return CatchConfig(**{name: value for name, (value, _, _) in labels.items()}, **fields)
+
+
 def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
     """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message).
     ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space)."""
@@ -173,11 +194,7 @@ def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
     throw = throw_from_objects(armature, settings.thrower, settings.target,
                                flight_time=settings.flight_time, ball_mass=settings.ball_mass,
                                ball_radius=settings.ball_radius, frame=frame)
-    f_max = _finite("Max Hand Force", settings.f_max)
-    if f_max > MAX_HAND_FORCE:
-        raise CatchInputError(f"Max Hand Force {f_max:.3g} N is absurd; use at most {MAX_HAND_FORCE:.0f} N")
-    config = CatchConfig(fps=scene_fps(scene), strategy=settings.strategy.lower(), f_max=f_max,
-                         **schedule_options(scene))
+    config = catch_config(scene, settings, **schedule_options(scene))
     return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
 
 

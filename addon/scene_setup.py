@@ -6,14 +6,13 @@
   that the default throw arrives within reach.
 - ``add_throw_objects``: a thrower and a target empty placed in any catcher frame (a foreign rig's too).
 - ``CatchInputError`` / ``describe_error``: input the add-on cannot use, and the one-line message the
-  panel shows for it (sim_core's setting names replaced by the panel's).
+  panel shows for it.
 
 The request read from the scene (throw, catch options, checks) is built in ``request``.
 """
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import bmesh
@@ -34,26 +33,6 @@ TARGET_OFFSET = (-0.35, 0.0, 1.25)
 _SPHERE, _CAPSULE, _ELLIPSOID, _CYLINDER, _BOX = 2, 3, 4, 5, 6
 
 
-
-
-def _number(text: str, fmt: str) -> str:
-    """``text`` (a number as sim_core prints it) in ``fmt``, or as it is if it is not a number."""
-    try:
-        return format(float(text), fmt)
-    except ValueError:
-        return text
-
-
-# sim_core's names of settings -> the names the panel shows (for messages of sim_core's checks).
-_PANEL_NAMES = (
-    (re.compile(r"^f_max (\S+) N"), lambda m: f"Max Hand Force {_number(m.group(1), '.3g')} N"),
-    (re.compile(r"^fps (\S+) must be between (\S+) and (\S+)"),
-     lambda m: f"The scene frame rate ({_number(m.group(1), 'g')} fps) must be between {m.group(2)} and "
-               f"{m.group(3)} fps; change it in Output Properties > Frame Rate"),
-    (re.compile(r"^ball (mass|radius) (\S+)"), lambda m: f"Ball {m.group(1)} {_number(m.group(2), '.3g')}"),
-    (re.compile(r"^flight time"), lambda m: "Flight Time"),
-    (re.compile(r"^release height"), lambda m: "The Thrower's height"),
-)
 
 
 class CatchInputError(ValueError):
@@ -224,12 +203,6 @@ def remove_objects(objects) -> None:
 
 
 def describe_error(e: Exception) -> str:
-    """The one-line message the panel shows for a ValueError of the add-on's checks or of sim_core:
-    sim_core's setting names replaced by the panel's, the first letter capitalised."""
+    """The one-line message the panel shows for a ValueError of the add-on's checks or of sim_core."""
     text = str(e)
-    for pattern, panel in _PANEL_NAMES:
-        match = pattern.match(text)
-        if match:
-            text = panel(match) + text[match.end():]
-            break
     return text[:1].upper() + text[1:]

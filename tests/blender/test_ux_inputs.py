@@ -90,7 +90,7 @@ def test_scene_frame_rate_out_of_range(context, catcher):
 
     context.scene.render.fps = 300
     text = refused(bpy)
-    assert "The scene frame rate (300 fps) must be between 1 and 240 fps" in text
+    assert "The scene frame rate (300 fps) must be between 1 and 240" in text and "Frame Rate" in text
     assert "Fps 300" not in text
 
 
