@@ -48,6 +48,8 @@ class CatchSettings(bpy.types.PropertyGroup):
 
     # What the panel shows (written by the operators).
     plan_text: StringProperty(name="Plan", default="", description="Result of the last preview")
-    plan_strategy: StringProperty(name="Planned Hands", default="")
-    plan_time: FloatProperty(name="Time to Interception", default=0.0, unit='TIME_ABSOLUTE')
+    plan_strategy: StringProperty(name="Planned Hands", default="",
+                                  description="Hand(s) the last preview plans to catch with")
+    plan_time: FloatProperty(name="Time to Interception", default=0.0, unit='TIME_ABSOLUTE',
+                             description="Seconds from release until the planned interception (last preview)")
     last_result: StringProperty(name="Last Take", default="", description="Outcome of the last take")

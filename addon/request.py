@@ -30,6 +30,7 @@ MAX_DISTANCE = 1.0e4      # m: a Thrower or Target farther than this from the ca
 UPRIGHT_TOLERANCE_DEG = 0.5   # how far the bundled catcher's up axis may lean from world +Z
 SCALE_TOLERANCE = 1e-3        # relative spread allowed between the three scale factors
 
+
 @dataclass(frozen=True)
 class CatchRequest:
     """Everything one simulation needs, already checked."""

@@ -67,7 +67,8 @@ class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
         d = result.diagnostics
         self.report({'INFO'} if result.outcome == "arrived" else {'WARNING'},
                     f"{name}: {result.outcome}, {d['position_error'] * 100:.0f} cm from the target after "
-                    f"{d['steps']} steps, heading off by {d['heading_error_deg']:.0f} deg; stance foot slip {d['mean_stance_slip'] * 100:.1f} cm")
+                    f"{d['steps']} steps, heading off by {d['heading_error_deg']:.0f} deg; "
+                    f"stance foot slip {d['mean_stance_slip'] * 100:.1f} cm")
         return {'FINISHED'}
 
 

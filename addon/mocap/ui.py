@@ -73,8 +73,8 @@ class CatchMotionMocapSettings(bpy.types.PropertyGroup):
                           description="The file's axis that points up (Blender's Z)")
     bone_map: EnumProperty(name="Bone Map", items=_map_items,
                            description="Joint correspondence from the rig to the mocap skeleton")
-    bones: CollectionProperty(type=CatchMotionBoneMapItem)
-    bones_index: IntProperty()
+    bones: CollectionProperty(type=CatchMotionBoneMapItem, description="The edited bone map, one row per rig bone")
+    bones_index: IntProperty(description="The chosen row of the edited bone map")
     preset_name: StringProperty(name="Preset", default="my_map", description="File name of the saved preset")
     placement: EnumProperty(name="Place", items=PLACEMENT_ITEMS, default='BESIDE',
                             description="Where the imported mocap stands: beside the take or over it")
