@@ -118,8 +118,9 @@ def _finite(name: str, value: float) -> float:
     return value
 
 
-def _place(armature, obj, role: str, frame) -> np.ndarray:
-    """(3,) m position of the Thrower or Target ``obj`` in the catcher frame, checked to be a usable place."""
+def object_place(armature, obj, role: str, frame=None) -> np.ndarray:
+    """(3,) m position of the Thrower or Target ``obj`` (``role``) in the catcher frame (``frame``: see
+    ``to_catcher_frame``); CatchInputError naming the object if it is not at a usable place."""
     world = np.array(obj.matrix_world.translation[:], dtype=float)
     local = to_catcher_frame(armature, world, frame) if np.all(np.isfinite(world)) else world
     if not np.all(np.isfinite(local)) or np.abs(local).max() > MAX_DISTANCE:
@@ -141,8 +142,8 @@ def throw_from_objects(armature, thrower, target, *, flight_time: float, ball_ma
     if thrower == target:
         raise CatchInputError(f"Thrower and Target are the same object '{thrower.name}'; pick two objects")
     ball = BallSpec(_finite("Ball mass", ball_mass), _finite("Ball radius", ball_radius))
-    release = _place(armature, thrower, "Thrower", frame)
-    arrival = _place(armature, target, "Target", frame)
+    release = object_place(armature, thrower, "Thrower", frame)
+    arrival = object_place(armature, target, "Target", frame)
     return ThrowSpec.aimed(release, arrival, _finite("Flight Time", flight_time), ball)
 
 

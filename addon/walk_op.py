@@ -9,7 +9,7 @@ import bpy
 from mathutils import Vector
 
 from . import bake
-from .request import check_armature, scene_fps
+from .request import check_armature, object_place, scene_fps
 from .scene_setup import CatchInputError, describe_error
 
 
@@ -17,8 +17,8 @@ def walk_target(armature, target) -> tuple[float, float]:
     """The target object's position in the catcher frame (x, y) m: where the COM should end up."""
     if target is None:
         raise CatchInputError("No target: set the Target object in the Catch panel")
-    local = armature.matrix_world.inverted() @ target.matrix_world.translation
-    return float(local.x), float(local.y)
+    local = object_place(armature, target, "Target")
+    return float(local[0]), float(local[1])
 
 
 def target_heading(armature, target) -> float:

@@ -102,13 +102,13 @@ def test_active_empty_is_an_empty(context, catcher):
 
 
 @pytest.mark.parametrize("value", [math.nan, math.inf, 1e9])
-@pytest.mark.parametrize("role", ["thrower", "target"])
-def test_thrower_or_target_at_an_absurd_place_is_named(context, catcher, role, value):
+@pytest.mark.parametrize("role, op", [("thrower", "generate"), ("target", "generate"), ("target", "walk_to_target")])
+def test_thrower_or_target_at_an_absurd_place_is_named(context, catcher, role, op, value):
     import bpy
 
     obj = getattr(context.scene.catch_motion, role)
     obj.location.x = value
-    text = refused(bpy)
+    text = refused(bpy, op)
     assert f"{role.title()} '{obj.name}' is at (" in text and "move it within 10 km" in text
     assert not any(len(word) > 20 for word in text.split())        # no 39-digit numbers
 
