@@ -11,7 +11,7 @@ PY42   := $(VENV42)/bin/python
 PY53   := $(VENV53)/bin/python
 ARGS   ?=
 
-.PHONY: setup setup-42 setup-53 demo test test-core test-blender test-blender-42 test-blender-53 bench extension blender clean
+.PHONY: setup setup-42 setup-53 setup-docs demo test test-core test-blender test-blender-42 test-blender-53 bench extension blender results figures clean
 
 setup: $(VENV)/.installed
 $(VENV)/.installed: requirements/bpy50.txt
@@ -30,6 +30,14 @@ $(VENV53)/.installed: requirements/bpy53.txt
 	@test -n "$(PYTHON313)" || { echo "make: the Blender 5.3 tests need Python 3.13 (python3.13 not found; set PYTHON313=/path/to/python3.13)" >&2; exit 1; }
 	$(PYTHON313) -m venv $(VENV53)
 	$(VENV53)/bin/pip install --quiet --disable-pip-version-check -r requirements/bpy53.txt
+	touch $@
+
+# matplotlib for the docs' charts (tools/figures/, tools/results.py), never part of the extension; the
+# constraint keeps numpy at its pinned version.
+setup-docs: $(VENV)/.docs-installed
+$(VENV)/.docs-installed: requirements/docs.txt
+	@test -f $(VENV)/.installed || $(MAKE) setup
+	$(VENV)/bin/pip install --quiet --disable-pip-version-check -r requirements/docs.txt -c requirements/bpy50.txt
 	touch $@
 
 demo: setup
@@ -60,6 +68,20 @@ extension: setup
 
 blender: setup
 	$(PY) tools/blender_cli.py $(ARGS)
+
+# docs/results.md, the README's figures table and docs/policy.md's table from the commands' JSON
+# (cached in out/results/; ARGS="--only NAME" runs one again, ARGS="--quick" checks the script).
+results: setup-docs
+	$(PY) tools/results.py --jobs 2 $(ARGS)
+
+# The timing policy's charts (docs/img/policy_*.png) from a training run of the current code.
+FIGURES := out/figures
+figures: setup-docs
+	@mkdir -p $(FIGURES)
+	test -f $(FIGURES)/train_log.json || $(PY) -m sim_core train --episodes 600 --seed 1 --jobs 2 --quiet \
+		--out $(FIGURES)/policy.npz --log $(FIGURES)/train_log.json
+	$(PY) tools/figures/policy_charts.py --log $(FIGURES)/train_log.json --policy rigs/policies/default.npz \
+		--out docs/img --trial-seed 31337
 
 clean:
 	rm -rf out dist wheels .pytest_cache
