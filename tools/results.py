@@ -11,7 +11,7 @@ three sits next to the command that gave it.
 ``--quick`` runs every command with a small n into ``out/results/quick/`` and writes the three documents
 there instead (``results.md``, ``README.md``, ``policy.md``), to check this script without touching the
 docs. ``--jobs 2`` runs two single-process commands side by side (commands that take ``--jobs`` get all
-of them). A full run takes about 15 minutes on 2 cores; progress goes to stderr.
+of them). A full run takes about 15-20 minutes on 2 free cores; progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import math
 import os
 import re
 import shutil
+import struct
 import subprocess
 import sys
 import time
@@ -36,6 +37,7 @@ RESULTS = ROOT / "docs" / "results.md"
 POLICY = ROOT / "docs" / "policy.md"
 SWEEP_PNG = ROOT / "docs" / "img" / "sweep.png"
 MAX_BYTES = 25_000
+PRODUCT = ("sim_core", "addon", "rigs", ":(exclude)*.md")   # the code whose behaviour the figures measure
 
 EVAL_SEEDS = (14243, 25354, 36465, 47576, 58687)
 WALK_SEEDS = {"point": (4669, 8128), "heading": (2357, 1113)}
@@ -117,15 +119,18 @@ def cache_dir(quick: bool) -> Path:
 
 
 def code_commit() -> str:
-    """The commit the product code is at ('+' when sim_core/, addon/ or rigs/ has uncommitted changes)."""
+    """The last commit that changed the product code (sim_core/, addon/, rigs/), '+' when it has
+    uncommitted changes: the code the figures belong to."""
     def git(*args):
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True)
-    head = git("rev-parse", "--short", "HEAD").stdout.strip() or "unknown"
-    return head + ("+" if git("diff", "--quiet", "HEAD", "--", "sim_core", "addon", "rigs").returncode else "")
+        return subprocess.run(["git", *args, "--", *PRODUCT], cwd=ROOT, capture_output=True, text=True)
+    last = git("log", "-1", "--format=%h").stdout.strip() or "unknown"
+    return last + ("+" if git("diff", "--quiet", "HEAD").returncode else "")
 
 
 def run_one(run: Run, quick: bool) -> dict:
-    """Run ``run`` from the repository root; its record: command, date, seconds, json (and text)."""
+    """Run ``run`` from the repository root; its record: command, date, commit, seconds, exit code, json
+    (and text). Exit code 1 with a JSON line is a result (for example a simulation that diverged, which
+    the JSON reports); anything else that is not 0 stops the script."""
     t0 = time.time()
     proc = subprocess.run([sys.executable, *run.args(quick)], cwd=ROOT, capture_output=True, text=True)
     lines = proc.stdout.strip().splitlines()
@@ -133,11 +138,13 @@ def run_one(run: Run, quick: bool) -> dict:
         parsed = json.loads(lines[-1]) if lines else None
     except json.JSONDecodeError:
         parsed = None
-    if proc.returncode != 0 or (run.output == "json" and not isinstance(parsed, dict)):
+    reported = proc.returncode == 0 or (proc.returncode == 1 and isinstance(parsed, dict))
+    if not reported or (run.output == "json" and not isinstance(parsed, dict)):
         tail = "\n".join(proc.stderr.strip().splitlines()[-5:])
         raise RuntimeError(f"{run.shown(quick)} exited with {proc.returncode}:\n{tail}")
     record = {"command": run.shown(quick), "date": time.strftime("%Y-%m-%d", time.localtime(t0)),
-              "commit": code_commit(), "seconds": round(time.time() - t0, 1), "json": parsed}
+              "commit": code_commit(), "seconds": round(time.time() - t0, 1), "exit": proc.returncode,
+              "json": parsed}
     if run.output == "text":
         record["text"] = "\n".join(lines[:-1] if isinstance(parsed, dict) else lines)
     return record
@@ -252,9 +259,7 @@ def catching(recs: dict) -> str:
             f"- Phase use (share of episode time): " + ", ".join(f"{p} {span(v, '{:.2f}')}" for p, v in phases.items())
             + ".",
             f"- Mean stance-foot slip of the episodes that took steps: "
-            f"{span([100 * e['mean_stance_slip'] for e in es], '{:.1f}')} cm.",
-            f"- A whole catch simulates at {span([e['realtime_factor'] for e in es], '{:.0f}')}x real time "
-            f"(with `--jobs 2`, by the machine's load)."]),
+            f"{span([100 * e['mean_stance_slip'] for e in es], '{:.1f}')} cm."]),
     ])
 
 
@@ -374,9 +379,9 @@ def honesty(recs: dict) -> str:
 
 def provenance(recs: dict) -> str:
     """Which command gave which section, when, and how long it took."""
-    rows = [["run", "command", "date", "code", "wall time"]]
-    rows += [[name, f"`{r['command']}`", r["date"], r.get("commit", ""), f"{r['seconds']:.0f} s"]
-             for name, r in recs.items()]
+    rows = [["run", "command", "date", "code", "wall time", "exit"]]
+    rows += [[name, f"`{r['command']}`", r["date"], r.get("commit", ""), f"{r['seconds']:.0f} s",
+              str(r.get("exit", 0))] for name, r in recs.items()]
     return "\n\n".join(["## The commands", table(rows)])
 
 
@@ -440,6 +445,20 @@ def between(text: str, marker: str, body: str, where: Path) -> str:
     return pattern.sub(lambda m: m.group(1) + body + m.group(2), text)
 
 
+def png_pixels(path: Path) -> bytes:
+    """The image data (IDAT chunks) of a PNG, without the render date and time Blender writes into it;
+    empty when there is no such file."""
+    if not path.exists():
+        return b""
+    data, i, pixels = path.read_bytes(), 8, []
+    while i + 8 <= len(data):
+        (size,) = struct.unpack(">I", data[i:i + 4])
+        if data[i + 4:i + 8] == b"IDAT":
+            pixels.append(data[i + 8:i + 8 + size])
+        i += 12 + size
+    return b"".join(pixels)
+
+
 def write_documents(recs: dict, quick: bool) -> list[Path]:
     """Write results.md, the README's table and policy.md's table (into out/results/quick/ for --quick)."""
     recs = finite(recs)
@@ -456,7 +475,7 @@ def write_documents(recs: dict, quick: bool) -> list[Path]:
     for path, body in targets.items():
         path.write_text(body)
     sweep_png = (folder or OUT) / "sweep.png"
-    if not quick and sweep_png.exists():
+    if not quick and sweep_png.exists() and png_pixels(sweep_png) != png_pixels(SWEEP_PNG):
         shutil.copyfile(sweep_png, SWEEP_PNG)
     return list(targets)
 
