@@ -359,6 +359,9 @@ def speed(recs: dict) -> str:
         if f"jobs{jobs}_takes_per_minute" in batch:
             rows.append([f"batch of {batch['count']} takes, no rendering, `--jobs {jobs}`",
                          f"{batch[f'jobs{jobs}_takes_per_minute']:.0f} takes/min"])
+    if "parallel_capacity_2" in batch:
+        rows.append(["free cores during those runs (`parallel_capacity_2`: before, between, after; 2 = two free)",
+                     " / ".join(f"{c:.2f}" for c in batch["parallel_capacity_2"])])
     return "\n\n".join([
         "## Speed",
         "Wall-clock figures depend on the machine and its load; each ratio is taken against a bare step timed "
