@@ -70,7 +70,8 @@ blender: setup
 	$(PY) tools/blender_cli.py $(ARGS)
 
 # docs/results.md, the README's figures table and docs/policy.md's table from the commands' JSON
-# (cached in out/results/; ARGS="--only NAME" runs one again, ARGS="--quick" checks the script).
+# (cached in out/results/ per commit of the product code; ARGS="--only NAME" runs one again,
+# ARGS="--quick" checks the script without touching the docs; about 15-20 minutes on 2 free cores).
 results: setup-docs
 	$(PY) tools/results.py --jobs 2 $(ARGS)
 

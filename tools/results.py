@@ -3,7 +3,8 @@
     python tools/results.py [--only NAME ...] [--quick] [--jobs 2] [--list]      (or: make results)
 
 Runs each command of ``RUNS`` (the same command a reader types to check a figure), keeps what it prints
-under ``out/results/NAME.json`` and re-runs only what is missing there, or what ``--only`` names. Then it
+under ``out/results/NAME.json`` and re-runs only what is missing there, what was measured on other
+product code (sim_core/, addon/, rigs/: another commit, or uncommitted changes), or what ``--only`` names. Then it
 writes ``docs/results.md``, the README's table between the ``figures`` marker comments and the policy table
 in ``docs/policy.md`` between the ``policy-table`` markers, all from those files, so every figure in the
 three sits next to the command that gave it.
@@ -150,13 +151,24 @@ def run_one(run: Run, quick: bool) -> dict:
     return record
 
 
+def cached_code(path: Path) -> str | None:
+    """The product commit a cached record was made with (None when there is none); a record of other
+    code, or of uncommitted code ('+'), is run again."""
+    if not path.exists():
+        return None
+    commit = json.loads(path.read_text()).get("commit", "")
+    return None if commit.endswith("+") else commit
+
+
 def collect(names: list[str], quick: bool, jobs: int, fresh: set[str]) -> dict[str, dict]:
-    """Every run's record: read from the cache, or run (those in ``fresh`` and those not cached).
+    """Every run's record: read from the cache, or run (those in ``fresh``, those not cached and those
+    cached for other product code).
 
     Runs that use several cores go one at a time; the single-process ones ``jobs`` at a time."""
     folder = cache_dir(quick)
     folder.mkdir(parents=True, exist_ok=True)
-    todo = [n for n in names if n in fresh or not (folder / f"{n}.json").exists()]
+    code = code_commit()
+    todo = [n for n in names if n in fresh or cached_code(folder / f"{n}.json") != code]
     done = 0
 
     def work(name: str) -> None:
@@ -492,9 +504,10 @@ def main(argv=None) -> int:
     p.add_argument("--list", action="store_true", help="list the runs and their commands, run nothing")
     a = p.parse_args(argv)
     if a.list:
+        code = code_commit()
         for run in RUNS:
-            cached = (cache_dir(a.quick) / f"{run.name}.json").exists()
-            print(f"{run.name:22} {'cached ' if cached else 'missing'} {run.shown(a.quick)}")
+            cached = cached_code(cache_dir(a.quick) / f"{run.name}.json") == code
+            print(f"{run.name:22} {'cached ' if cached else 'to run '} {run.shown(a.quick)}")
         return 0
     t0 = time.time()
     try:
