@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import re
 import shutil
 import struct
@@ -325,7 +324,8 @@ def standing_walking(recs: dict) -> str:
         "Walks to random targets 0.5-2.5 m away in any direction, from standing. A walk has arrived when the "
         "COM is at rest (under 5 cm/s, in double stance) within 10 cm of the target, and within 15 degrees "
         f"of the heading when one is asked; it has {totals['point']['allowed']:g} s.",
-        code(*totals["point"]["commands"], *(c + "   # also end facing a heading" for c in totals["heading"]["commands"])),
+        code(*totals["point"]["commands"],
+             *(c + "   # also end facing a heading" for c in totals["heading"]["commands"])),
         table(rows)])
 
 
@@ -422,7 +422,8 @@ def readme_rows(recs: dict) -> str:
                      f"{es[0]['by_tier'][tier]['n']} throws on each of {len(es)} seeds",
                      eval_cmd if tier == "reach" else "the same", "[results](docs/results.md)"])
     rows += [
-        ["falls while catching", f"{falls} of {sum(e['n'] for e in es)} episodes", "the same", "[results](docs/results.md)"],
+        ["falls while catching", f"{falls} of {sum(e['n'] for e in es)} episodes", "the same",
+         "[results](docs/results.md)"],
         ["learned timing policy", f"{pol['trained']['caught']} caught of {len(pol['seed']) * pol['n']} held-out "
          f"throws, against {pol['fixed']['caught']} for the fixed schedule", f"`{recs['policy_table']['command']}`",
          "[policy](docs/policy.md)"],
