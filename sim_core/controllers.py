@@ -22,9 +22,6 @@ import numpy as np
 
 from .model import Layout
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
-
-
 _I1, _I2 = [1, 2, 0], [2, 0, 1]
 
 
@@ -55,6 +52,7 @@ class Kinematics:
         self.model, self.layout = model, layout
         self.sub_mass = model.body_subtreemass[layout.jnt_body].copy()
         self.sub_share = self.sub_mass / layout.mass
+        self.gravity = model.opt.gravity.copy()          # (3,) m/s^2
         # Flat indices that gather, from an (n, 3) array of MuJoCo's, rows of the hinges as the columns
         # of a (6, 29) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
         # and by two, so a cross product is two products and a difference of contiguous rows.
@@ -106,7 +104,7 @@ def rows6(ids: np.ndarray) -> np.ndarray:
 def anti_gravity(kin: Kinematics) -> np.ndarray:
     """Torques that cancel gravity on every segment, each hinge holding the subtree it carries (thesis 3.2.3):
     tau_j = -w_j . ((c_s - a_j) x m_s g)."""
-    return -kin.sub_mass * (kin.lever_sub @ GRAVITY)
+    return -kin.sub_mass * (kin.lever_sub @ kin.gravity)
 
 
 def com_force(kin: Kinematics, force: np.ndarray, hinges: np.ndarray) -> np.ndarray:

@@ -18,11 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .body import BodyFacts, catcher_body
 from .model import SIDES
-
-G = 9.81
-THIGH = SHIN = 0.43        # m, segment lengths (rigs/catcher/catcher.xml)
-ANKLE_HEIGHT = 0.07        # m, ankle above the sole
 
 
 @dataclass(frozen=True)
@@ -94,10 +91,10 @@ def heading_frame(yaw: float) -> np.ndarray:
     return np.array([[s, c], [-c, s]])
 
 
-def inverted_pendulum_step(v: float, h: float) -> float:
+def inverted_pendulum_step(v: float, h: float, g: float) -> float:
     """Eq. 3.5: displacement m of the foot from the COM that brings a COM moving at ``v`` m/s at height
-    ``h`` m to rest over the foot."""
-    return v * math.sqrt(h / G + v * v / (4 * G * G))
+    ``h`` m to rest over the foot, under gravity ``g`` m/s^2."""
+    return v * math.sqrt(h / g + v * v / (4 * g * g))
 
 
 def _catmull_rom_1d(p0: float, p1: float, p2: float, s: float) -> float:
@@ -118,15 +115,16 @@ def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
                                                                          for p in (p0, p1, p2)))])
 
 
-def leg_ik(d: np.ndarray) -> tuple[float, float, float]:
+def leg_ik(d: np.ndarray, thigh: float, shin: float) -> tuple[float, float, float]:
     """Hip x, hip y and knee angles (rad) that put the ankle at ``d`` (3,) m from the hip, in the pelvis
-    frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive)."""
+    frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive), with segments
+    ``thigh`` and ``shin`` m long."""
     d = np.asarray(d, float)
     length = math.sqrt(d @ d)
-    n = min(max(length, 0.25), THIGH + SHIN - 1e-3)
-    cos_knee = (THIGH**2 + SHIN**2 - n * n) / (2 * THIGH * SHIN)
+    n = min(max(length, 0.25), thigh + shin - 1e-3)
+    cos_knee = (thigh**2 + shin**2 - n * n) / (2 * thigh * shin)
     knee = math.pi - math.acos(max(-1.0, min(1.0, cos_knee)))
-    v_y, v_z = SHIN * math.sin(knee), -(THIGH + SHIN * math.cos(knee))
+    v_y, v_z = shin * math.sin(knee), -(thigh + shin * math.cos(knee))
     scale = n / max(length, 1e-9)
     dx, dy, dz = (v * scale for v in d.tolist())
     hip_y = math.asin(max(-1.0, min(1.0, dx / v_z)))
@@ -141,11 +139,13 @@ class Stepper:
 
     ``state`` is "double", "L" (left stance, right leg swinging) or "R"; ``phi`` in [0, 1) the part of
     the current step done. ``update(t, ...)`` advances it; ``legs(...)`` returns the legs' PD targets and
-    feed-forward torques during single stance.
+    feed-forward torques during single stance. ``body``: the BodyFacts of the model (its gravity and
+    ankle height).
     """
 
-    def __init__(self, layout, gait: Gait):
+    def __init__(self, layout, gait: Gait, body: BodyFacts | None = None):
         self.layout, self.gait = layout, gait
+        self.body = body or catcher_body()
         self.state = "double"
         self.t0 = 0.0
         self.duration = gait.step_time   # s, of the step under way
@@ -195,8 +195,8 @@ class Stepper:
         v_fwd, v_left = sin * vx + (-cos) * vy, cos * vx + sin * vy          # m/s in the heading frame
         vd_fwd, vd_left = sin * vdx + (-cos) * vdy, cos * vdx + sin * vdy
         h = max(cz, 0.5)
-        forward = inverted_pendulum_step(v_fwd, h) + g.feedback_forward * (v_fwd - vd_fwd)
-        left = inverted_pendulum_step(v_left, h) + g.feedback_lateral * (v_left - vd_left)
+        forward = inverted_pendulum_step(v_fwd, h, self.body.g) + g.feedback_forward * (v_fwd - vd_fwd)
+        left = inverted_pendulum_step(v_left, h, self.body.g) + g.feedback_lateral * (v_left - vd_left)
         left += (0.5 if swing == "L" else -0.5) * g.stance_width
         forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
         left = max(left, g.own_side) if swing == "L" else min(left, -g.own_side)
@@ -218,4 +218,4 @@ class Stepper:
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
         s_z = min(max(self.phi + self.gait.lift_lead * self.gait.swing_lead, 0.0), 1.0)
         z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s_z)
-        return x, y, max(z, 0.0) + ANKLE_HEIGHT
+        return x, y, max(z, 0.0) + self.body.ankle_height

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 
 import mujoco
 import numpy as np
@@ -66,8 +65,7 @@ def _standing_state(ball: BallSpec, gains_json: str, ready: bool) -> tuple[np.nd
     sim = Simulation(ball, json.loads(gains_json), ready, settled=False)
     model, data, layout, body = sim.model, sim.data, sim.layout, sim.body
     data.qpos[layout.qpos] = body.q_stand
-    bend = np.radians(body.gains["stand"]["knee_bend_deg"])
-    data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
+    data.qpos[2] = body.facts.standing_pelvis_height(body.gains["stand"]["knee_bend_deg"])
     park_ball(data, layout)
     mujoco.mj_forward(model, data)
     sim.run(Settle(sim, int(SETTLE_SECONDS / model.opt.timestep)))

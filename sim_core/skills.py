@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from . import controllers as ctl
+from .body import body_facts
 from .locomotion import Gait, Stepper, leg_ik
 from .model import RIGS, SIDES, Layout, as_rows
 
@@ -87,6 +88,8 @@ class WholeBody:
     def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False):
         self.model, self.layout = model, layout
         self.gains = gains or load_gains()
+        self.facts = body_facts(model)
+        self.g = self.facts.g              # m/s^2
         self.kin = ctl.Kinematics(model, layout)
         self.servo = ctl.Servo(model, layout)
         pd = self.gains["pd"]
@@ -102,7 +105,7 @@ class WholeBody:
         walk = self.gains.get("walk", {})
         self.gaits = {False: Gait(**walk), True: Gait(**{**walk, **self.gains.get("hurry", {})})}
         self.gait = self.gaits[False]
-        self.stepper = Stepper(layout, self.gait)
+        self.stepper = Stepper(layout, self.gait, self.facts)
         self.target_yaw = None
         self.turn_phase = False            # a walk with a heading has reached its target and turns there
         self.stepped = False               # the one step_to of this WholeBody has been taken
@@ -120,10 +123,7 @@ class WholeBody:
             ("twist.R", np.setdiff1d(layout.arm["R"], self.arm_free["R"])))}
         reach = self.gains["reach"]
         self.upper_arm = {s: layout.model_body(f"upper_arm.{s}") for s in SIDES}
-        forearm, hand, palm = layout.model_body("forearm.L"), layout.hand["L"], layout.palm["L"]   # arms alike
-        upper = np.linalg.norm(model.body_pos[forearm])                                     # m, shoulder to elbow
-        lower = np.linalg.norm(model.body_pos[hand]) + np.linalg.norm(model.site_pos[palm])  # m, elbow to palm
-        self.arm_lengths = (float(upper), float(lower))
+        self.arm_lengths = (self.facts.upper_arm, self.facts.lower_arm)                   # m
         self.forearm = {s: layout.model_body(f"forearm.{s}") for s in SIDES}
         self.forearm_radius = float(model.geom_size[model.geom("forearm.L").id, 0])        # m
         self.torso_geom = model.geom("torso").id
@@ -160,7 +160,7 @@ class WholeBody:
     def capture_point(self) -> tuple[float, float]:
         """(x, y) m where the COM would come to rest over a point foot: COM + velocity * sqrt(h / g)."""
         (cx, cy, cz), (vx, vy, _) = self.kin.com.tolist(), self.kin.com_vel.tolist()
-        lead_time = math.sqrt(max(cz, 0.5) / 9.81)
+        lead_time = math.sqrt(max(cz, 0.5) / self.g)
         return cx + vx * lead_time, cy + vy * lead_time
 
     def yaw(self, data: mujoco.MjData) -> float:
@@ -361,7 +361,7 @@ class WholeBody:
             # them spins the feet on the floor), with the walk's own COM gains for coming to rest
             yaw, kp, kd = self.feet_yaw(data), self.gait.rest_com_kp, self.gait.rest_com_kd
         fx, fy, fz = (kp * (g - c) - kd * v for g, c, v in zip(target, kin.com.tolist(), kin.com_vel.tolist()))
-        limit = stand["max_shift_force"] * L.mass * 9.81        # feet that would slide cannot move the COM
+        limit = stand["max_shift_force"] * L.mass * self.g        # feet that would slide cannot move the COM
         horizontal = math.hypot(fx, fy)
         if horizontal > limit:
             scale = limit / horizontal
@@ -369,7 +369,7 @@ class WholeBody:
         force = np.array([fx * 0.5, fy * 0.5, fz * 0.5])
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * self.mask["legs"]
         # each leg's share of the weight straight up at its hip: w_j . ((p - a_j) x z) for a vertical force
-        weight = L.mass * 9.81
+        weight = L.mass * self.g
         # during a walk the legs share the weight by where the capture point lies, not the COM: the
         # centre of pressure then sits ahead of a moving COM and brings it to rest
         left, right = self.weight_shares(data, self.capture_point() if walk else None)
@@ -408,7 +408,8 @@ class WholeBody:
         ankle = st.swing_point(landing)
         r = data.xmat[L.pelvis].tolist()                         # pelvis rotation R, row-major
         dx, dy, dz = (a - h for a, h in zip(ankle, data.xpos[self.thighs[SIDES.index(swing)]].tolist()))
-        hx, hy, knee = leg_ik([r[i] * dx + r[3 + i] * dy + r[6 + i] * dz for i in range(3)])   # R^T (ankle - hip)
+        hx, hy, knee = leg_ik([r[i] * dx + r[3 + i] * dy + r[6 + i] * dz for i in range(3)],   # R^T (ankle - hip)
+                              self.facts.thigh, self.facts.shin)
         turn = (walking["yaw"] - yaw + math.pi) % (2 * math.pi) - math.pi
         q_des[h_sw["hip_x"]], q_des[h_sw["hip_y"]], q_des[h_sw["knee"]] = hx, hy, knee
         hz = q_des[h_sw["hip_z"]] = min(max(turn, -0.6), 0.6)     # the swing foot lands facing the heading
@@ -425,11 +426,11 @@ class WholeBody:
         # the weight rides on the stance leg like an inverted pendulum: along the line from ankle to COM
         ax, ay, az = data.xpos[L.foot[stance]].tolist()
         lx, ly, lz = cx - ax, cy - ay, cz - az
-        k = L.mass * 9.81 / max(lz, 0.3)
+        k = L.mass * self.g / max(lz, 0.3)
         force = np.array([fx + k * lx, fy + k * ly, fz + k * lz])
         mask = self.mask[f"leg.{stance}"]
         tau = (kin.sub_share * (kin.lever_sub @ force) - kin.lever_com @ force) * mask
-        self.clip_ankle(tau, stance, L.mass * 9.81)
+        self.clip_ankle(tau, stance, L.mass * self.g)
         # torque distribution: the stance hip gives the pelvis its torque, minus what the swing hip does
         t_pelvis = self.pelvis_torque(data, walking["yaw"], gait.pelvis_kp, gait.pelvis_kd, gait.yaw_scale)
         sw = self.hip3[swing]                                    # the swing hip's PD torque (3,) N m
