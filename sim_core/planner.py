@@ -21,15 +21,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .body import STANDING_COM, catcher_body
 from .config import CatchConfig
 from .result import PHASES
 from .skills import load_gains
 from .throws import ThrowSpec
 
-SHOULDER = {"L": np.array([0.19, 0.0, 1.43]), "R": np.array([-0.19, 0.0, 1.43])}   # m, standing
+BODY = catcher_body()
+SHOULDER = BODY.shoulder                  # side -> (3,) m, the shoulders of the catcher standing at the origin
 COMFORT = np.array([0.0, -0.45, -0.1])    # m, comfortable hand point relative to the shoulder (arm out)
 BOTH_CENTRE = np.array([0.0, -0.50, 1.30])  # m, where two hands meet most comfortably (forearms clear of the chest)
-BOTH_ANCHOR = np.array([0.0, 0.0, 1.43])    # m, between the shoulders
+BOTH_ANCHOR = 0.5 * (SHOULDER["L"] + SHOULDER["R"])   # (3,) m, between the shoulders
 REACH = 0.66          # m, farthest palm distance from the shoulder (arm 0.67 m; the waist may lean)
 LEAN_REACH = 0.72     # m, the same with the waist leaning all it can: tried last, with the largest lunge
 LEAN_BEHIND = 0.1     # m, and then a ball beside the body may be met this far behind the frontal plane
@@ -40,9 +42,8 @@ HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_max
 MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
 EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
 EARLIEST_LEFT = 0.1   # s, a plan changed on the way meets the ball no sooner than this after the change
-PALM_HALF_THICKNESS = 0.025   # m, the hand box's half thickness (rigs/catcher/catcher.xml)
+PALM_HALF_THICKNESS = BODY.palm_half_thickness   # m
 TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's surface so it cannot slip between
-STANDING_COM = np.array([0.0, -0.09, 0.99])  # m, COM of the settled standing pose
 LUNGE_SHIFTS = (0.12, 0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for, tried smallest first
 LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
