@@ -33,6 +33,13 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[:, _I1] * b[:, _I2] - a[:, _I2] * b[:, _I1]
 
 
+def hinge_mask(layout: Layout, hinges) -> np.ndarray:
+    """(29,) 1.0 on ``hinges`` (positions in the 29-hinge order), 0.0 elsewhere."""
+    m = np.zeros(len(layout.hinges))
+    m[hinges] = 1.0
+    return m
+
+
 def cross3(a, b) -> np.ndarray:
     """Cross product of two 3-vectors (3,), without np.cross's overhead."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])

@@ -51,7 +51,10 @@ class Gait:
     slow, then turns on the spot),
     turn_walk (the share of the walking velocity toward the target kept while turning there),
     rest_com_kp N/m and rest_com_kd N s/m (the COM gains of double stance during a walk, which bring the
-    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]).
+    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]),
+    turn_deadband_deg (a heading error up to this is corrected standing, without stepping),
+    swing_turn_limit rad (the most the swing hip turns the foot toward the heading in one step),
+    vertical_damping (the stance COM's vertical damping as a share of com_kd).
     """
 
     step_time: float = 0.4
@@ -82,6 +85,9 @@ class Gait:
     own_side: float = 0.08
     foot_gap: float = 0.0
     first_step: float = 1.0
+    turn_deadband_deg: float = 8.0
+    swing_turn_limit: float = 0.6
+    vertical_damping: float = 0.2
 
 
 def heading_frame(yaw: float) -> np.ndarray:

@@ -95,10 +95,10 @@ def test_fast_controller_tick_matches_reference_functions(com_gains):
     stand = body.gains["stand"]
     kp, kd = com_gains or (stand["com_kp"], stand["com_kd"])
     force = kp * (target - kin.com) - kd * kin.com_vel
-    for side, share in zip("LR", body.weight_shares(data)):
+    for side, share in zip("LR", body.balance.weight_shares(data)):
         ref += ctl.com_force(kin, 0.5 * force, layout.leg[side])
         hip = data.xpos[layout.model_body(f"thigh.{side}")]
-        support = np.array([0.0, 0.0, share * layout.mass * 9.81])
+        support = np.array([0.0, 0.0, share * layout.mass * body.facts.g])
         ref -= ctl.point_force(kin, hip, support, layout.leg[side])
     t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(np.array([1.0, 0, 0, 0]), data.xquat[layout.pelvis])
                 - stand["pelvis_kd"] * data.cvel[layout.pelvis, :3])

@@ -1,4 +1,4 @@
-"""Locomotion (issue 3): walking to random targets and surviving pushes, by joint torques alone."""
+"""Locomotion: walking to random targets and surviving pushes, by joint torques alone."""
 
 import math
 
@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from sim_core.model import BODY_NAMES, Layout, load_model
-from sim_core.skills import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Command, WholeBody, load_gains
+from sim_core.feet import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH
+from sim_core.skills import Command, WholeBody, load_gains
 from sim_core.walking import evaluate_walks, walk_to
 
 
@@ -62,9 +63,11 @@ def posed_catcher(noise: float = 0.0, yaw_deg: float = 0.0, vx: float = 0.0):
 
 def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
     data, layout, body = posed_catcher(noise=0.08)
-    tau = body.double_stance(data, Command(walk_to=np.array([0.3, -0.5])))
-    weight = layout.mass * 9.81
-    for side, share in zip("LR", body.weight_shares(data, body.capture_point())):
+    stepping = body.stepping
+    tau = body.balance.double_stance(data, Command(walk_to=np.array([0.3, -0.5])), stepping.target_yaw,
+                                     stepping.lunge_height, stepping.gait)
+    weight = layout.mass * body.facts.g
+    for side, share in zip("LR", body.balance.weight_shares(data, body.capture_point())):
         h = body.stepper.hinge[side]
         assert abs(tau[h["ankle_x"]]) <= share * weight * SOLE_HALF_LENGTH + 1e-9
         assert abs(tau[h["ankle_y"]]) <= share * weight * SOLE_HALF_WIDTH + 1e-9
@@ -72,19 +75,20 @@ def test_standing_during_a_walk_keeps_the_centre_of_pressure_under_each_sole():
 
 def test_a_turned_stance_leans_only_toward_points_over_its_feet():
     data, _, body = posed_catcher(yaw_deg=60.0)
-    x0, y0, x1, y1 = body.feet_box(data)
+    feet = body.feet
+    x0, y0, x1, y1 = feet.box(data)
     mid = ((x0 + x1) / 2, (y0 + y1) / 2)
     corner = (x1 - 0.05, y1 - 0.05)                     # inside the world-aligned box, beside the feet
-    assert abs(math.degrees(body.feet_yaw(data)) - 60.0) < 1.0
-    assert body.over_feet(data, mid, margin=-0.04)
-    assert body.inside_feet(data, corner, margin=-0.04)
-    assert not body.over_feet(data, corner, margin=-0.04)
+    assert abs(math.degrees(feet.yaw(data)) - 60.0) < 1.0
+    assert feet.over(data, mid, margin=-0.04)
+    assert feet.inside(data, corner, margin=-0.04)
+    assert not feet.over(data, corner, margin=-0.04)
 
 
 def test_a_walk_shares_the_weight_by_the_capture_point():
     data, _, body = posed_catcher(vx=0.3)               # moving toward +X, the catcher's left
-    left_by_com, _ = body.weight_shares(data)
-    left_by_capture, _ = body.weight_shares(data, body.capture_point())
+    left_by_com, _ = body.balance.weight_shares(data)
+    left_by_capture, _ = body.balance.weight_shares(data, body.capture_point())
     assert body.capture_point()[0] > float(body.kin.com[0]) + 0.05
     assert left_by_capture > left_by_com + 0.2
 
