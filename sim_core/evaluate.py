@@ -85,7 +85,7 @@ def summarise(episodes: list[dict]) -> dict:
         out["median_peak_hand_force"] = float(np.median([e["peak_hand_force"] for e in caught]))
         out["median_peak_over_f_max"] = float(np.median([e["peak_hand_force"] / e["f_max"] for e in caught]))
         out["share_peak_within_1.5_f_max"] = float(np.mean([e["peak_within_bound"] for e in caught]))
-        # the same once the impact is over: the give's own force (episode.IMPACT_TIME)
+        # the same once the impact is over: the give's own force (grasp.IMPACT_TIME)
         out["median_peak_give_force"] = float(np.median([e["peak_give_force"] for e in caught]))
         out["share_give_within_1.5_f_max"] = float(np.mean([e["peak_give_force"] <= 1.5 * e["f_max"]
                                                             for e in caught]))

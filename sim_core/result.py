@@ -32,7 +32,7 @@ class EpisodeResult:
     interception_point / interception_com: (3,) m planned hand point on the path and standing COM.
     phases: [{"phase", "start", "end"}] in s. diagnostics: floats such as max_external_force (N, must be
     0), max_torque_fraction, peak_hand_force (N, of everything but gravity on the ball after contact),
-    peak_give_force (N, the same from episode.IMPACT_TIME s after contact: the give, without the impact),
+    peak_give_force (N, the same from grasp.IMPACT_TIME s after contact: the give, without the impact),
     hand_travel (m), stopping_distance (m), sim_seconds, wall_seconds. throw: ThrowSpec.to_dict(). seed,
     policy, version: provenance.
     """

@@ -143,7 +143,7 @@ def run_episode(job: tuple) -> dict:
     for p in r.phases:
         phase_time[p["phase"]] += p["end"] - p["start"]
     return {
-        "index": index, "tier": st.tier, "reward": ep.reward(), "arrived": ep.arrived is not None,
+        "index": index, "tier": st.tier, "reward": ep.reward(), "arrived": ep.arrival.arrived is not None,
         "t": np.array([d[0] for d in log]), "phase": np.array([d[1] for d in log], int),
         "state": np.array([d[2] for d in log], float).reshape(-1, 4),
         "moved": np.array([d[3] for d in log], bool),
@@ -167,7 +167,7 @@ def run_deterministic(job: tuple) -> float:
 def decided_before_reward(ep: Episode, t: float) -> bool:
     """Whether a decision at ``t`` s came before the episode's terminal reward was known (the decisions an
     episode shortened by ``stop_at_reward`` makes too)."""
-    if ep.arrived is not None and t > ep.arrived[0]:
+    if ep.arrival.arrived is not None and t > ep.arrival.arrived[0]:
         return False
     if ep.contact_time is not None and t >= ep.contact_time:
         return False

@@ -168,7 +168,7 @@ def test_a_palm_that_meets_the_ball_has_arrived():
     ep = Episode(st.throw, CatchConfig(), episode_seed(2025, 78))
     r = ep.run()
     assert r.outcome == "caught"
-    assert ep.arrived is not None and ep.arrived[0] == (ep.meet.start if ep.meet else ep.contact_time)
+    assert ep.arrival.arrived is not None and ep.arrival.arrived[0] == (ep.meet.start if ep.meet else ep.contact_time)
     assert r.diagnostics["reward"] > 0.0
 
 

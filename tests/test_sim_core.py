@@ -301,7 +301,7 @@ def test_the_palm_meets_the_ball_moving_with_it():
     assert r.outcome == "caught", r.reason
     start = next(p["start"] for p in r.phases if p["phase"] == "catching")
     assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
-    assert ep.give.speed > 1.0                                       # m/s along the ball's path
+    assert ep.grasp.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
     # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
@@ -321,7 +321,7 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0
     # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 2.1 cm per step
     # (median) and 7 cm on its fastest step; over the walk tier 2.3-2.4 cm (median), 90 % under 8 cm
-    assert d["steps"] >= 2 and np.median(episode.slips) < 0.03 and max(episode.slips) < 0.15    # m
+    assert d["steps"] >= 2 and np.median(episode.sim.slips) < 0.03 and max(episode.sim.slips) < 0.15    # m
     pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
     assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
 
@@ -448,5 +448,5 @@ def test_a_walking_catch_with_time_to_spare_paces_its_walk():
     expected = np.linalg.norm(p.walk_to - com) / (p.interception_time - lead - t)
     assert episode.walk_pace(t, p.walk_to) == pytest.approx(expected)
     assert episode.walk_pace(p.interception_time - lead, p.walk_to) is None
-    episode.contact_time = t
+    episode.grasp.contact_time = t
     assert episode.walk_pace(t, p.walk_to) == 0.0
