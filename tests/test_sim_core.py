@@ -5,16 +5,15 @@ Seeds used here are not the ones the controllers were tuned on (tools/tune.py us
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
 from sim_core import controllers as ctl
+from sim_core import reachability
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
@@ -412,12 +411,9 @@ def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_d
 
 
 def test_an_ideal_sidestep_bounds_the_hurried_walk():
-    """tools/walk_speed_needed.py: the pendulum bound on a walking sidestep is faster at a quicker step,
-    starts after the reaction time, and lies above what the hurried walk really covers."""
-    spec = importlib.util.spec_from_file_location(
-        "walk_speed_needed", Path(__file__).resolve().parents[1] / "tools" / "walk_speed_needed.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    """reachability: the pendulum bound on a walking sidestep is faster at a quicker step, starts after the
+    reaction time, and lies above what the hurried walk really covers."""
+    tool = reachability
     assert tool.fastest_sidestep(0.22) > tool.fastest_sidestep(0.27) > 1.0          # m/s
     assert tool.sidestep_distance(0.15) == 0.0                                   # still reacting
     d = [tool.sidestep_distance(t, reaction=0.0) for t in (0.6, 1.0, 1.4)]
