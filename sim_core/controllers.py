@@ -90,7 +90,7 @@ class Kinematics:
         """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
         [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
         numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
-        round as before."""
+        round the same way."""
         rel, axis = points6 - self._anchor6, self._axis6
         lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
         return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T

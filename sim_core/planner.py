@@ -40,6 +40,7 @@ NEAREST = 0.45        # m, nearest palm distance from the shoulder (closer, the 
 FRONT = -0.12         # m, the hands meet the ball in front of the chest: y at most this
 BOTH_REACH = 0.6      # m, farthest two-hand point from BOTH_ANCHOR
 HEIGHT_LIMITS = (0.75, 2.1)  # m, reachable palm heights standing (P_miny, P_maxy of Eq. 4.3)
+HANDS = {"left": "the left hand", "right": "the right hand", "both": "both hands"}   # a strategy in words
 MIDLINE = 0.14        # m, balls passing closer than this to the midline are caught with both hands
 EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
 EARLIEST_LEFT = 0.1   # s, a plan changed on the way meets the ball no sooner than this after the change
@@ -116,7 +117,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         why = [name for name, passed in checks.items() if not passed[i]]
         how = ("standing" if len(moves) == 1 else
                f"standing, with a {max(LUNGE_SHIFTS):.2f} m lunge and a lean, or walking there in time")
-        reason = (f"no point of the ball's path can be reached with the {strategy} hand(s), {how}: where it "
+        reason = (f"no point of the ball's path can be reached with {HANDS[strategy]}, {how}: where it "
                   f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
         return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
     i = best_point(path, times, ok, comfort, alpha, beta)

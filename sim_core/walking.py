@@ -170,7 +170,8 @@ def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float 
 
 
 def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False) -> dict:
-    """Walk to ``n`` random targets; the rates and figures of the locomotion issue."""
+    """Walk to ``n`` random targets: success and fall rates, position error, time to arrive, stance slip,
+    external force and torque use."""
     rng = np.random.default_rng(seed)
     rows = []
     for target, heading in random_targets(rng, n, with_heading=with_heading):

@@ -147,7 +147,7 @@ def test_reach_tier_is_caught_on_fresh_seeds():
     assert out["fall_rate"] == 0.0
     assert out["max_external_force"] == 0.0
     assert out["max_torque_fraction"] <= 1.0
-    # the contact bounds of the planner issue, as shares of the catches
+    # the contact bounds (peak force within 1.5 F_max, travel within 30 % of d_s), as shares of the catches
     assert 0.0 <= out["share_peak_within_1.5_f_max"] <= 1.0 and 0.0 <= out["share_travel_within_30pct"] <= 1.0
     assert out["median_peak_over_f_max"] == pytest.approx(out["median_peak_hand_force"] / CatchConfig.f_max)
     assert out["median_peak_give_force"] < out["median_peak_hand_force"]
@@ -227,6 +227,12 @@ def test_unreachable_ball_is_declined_with_a_reason():
     assert r.outcome == "declined" and r.reason == p.reason
 
 
+@pytest.mark.parametrize("strategy, words", [("left", "with the left hand,"), ("both", "with both hands,")])
+def test_a_declined_throw_names_its_hands_in_plain_words(strategy, words):
+    p = plan(ThrowSpec.aimed([0, -6, 1.6], [3.0, 0, 1.3], 1.0), CatchConfig(strategy=strategy))
+    assert p.declined and words in p.reason and "hand(s)" not in p.reason
+
+
 def test_suite_throws_depend_only_on_seed_and_index():
     a = standard_suite(10, 4)
     b = standard_suite(5, 4)
@@ -302,7 +308,7 @@ def test_the_palm_meets_the_ball_moving_with_it():
     assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
     assert ep.grasp.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
-    # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
+    # the episode reports the contact bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
     assert r.diagnostics["travel_within_bound"] is True
     # the peak is the impact's: once it is over, the give stops the ball within 1.5 F_max
@@ -373,8 +379,8 @@ def test_the_legs_collide_with_each_other_and_the_arms_with_the_body():
 
 def test_a_two_handed_catch_in_front_of_the_chest_keeps_the_forearms_out_of_it():
     """Two palms meeting a ball close in front of the chest: the planner meets it at least NEAREST from the
-    shoulders and the torso clearance keeps the forearms off the chest (with the old planner and no
-    clearance they went 11 cm into it, docs/results.md); only the contact's softness is left."""
+    shoulders and the torso clearance keeps the forearms off the chest (without them the forearms go 11 cm
+    into it, docs/results.md); only the contact's softness is left."""
     episode = Episode(ThrowSpec.aimed([0.3, -6, 1.6], [0.05, 0.0, 1.35], 1.0), CatchConfig(), seed=0)
     model, data = episode.model, episode.data
     torso, nearest, ft = model.geom("torso").id, [1.0], np.zeros(6)

@@ -1,6 +1,6 @@
 """Fingerprint of the simulation's behaviour, to check that a restructuring changes nothing.
 
-    python tools/behaviour_digest.py --out before.json          # on the old code
+    python tools/behaviour_digest.py --out before.json          # the reference
     python tools/behaviour_digest.py --out after.json --against before.json
 
 Simulates the first ``--n`` throws of each standard-suite seed (all tiers, the default schedule), ``--walks``

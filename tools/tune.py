@@ -47,7 +47,7 @@ from sim_core.skills import GAINS_TOML, load_gains  # noqa: E402
 from sim_core.throws import TIERS  # noqa: E402
 
 
-SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the issue's limit)
+SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the 1 cm allowed)
 OVERSHOOT_ALLOWED = 0.15  # m, mean distance a hurried walk may stray from its target after coming near it
 
 
@@ -88,7 +88,7 @@ def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> 
         return (summary["near_rate"] - 2.0 * summary["fall_rate"] - 2.0 * past - 5.0 * slip - 0.5 * time_near,
                 -time_near)
     if objective in ("walk", "heading"):   # walks: the sooner at rest on the target the better
-        slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # the issue asks for under 1 cm
+        slipping = summary["mean_stance_slip"] > SLIP_LIMIT      # under 1 cm is allowed
         return (summary["success_rate"] - 2.0 * summary["fall_rate"] - slipping,
                 -(summary["mean_time_to_arrive"] or 1e9))
     rate = summary["catch_rate"] - 2.0 * summary["fall_rate"]

@@ -22,7 +22,7 @@
   Joints are groups of hinges named <joint>_<axis> (for example hip.L_x). Their ranges, torque limits and
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
   joint name. Self-collision is on only for the contact pairs at the end: the two legs against each other
-  (a hurried sidestep set one foot through the other before the eleventh session; docs/results.md), and
+  (without it a hurried sidestep sets one foot through the other; docs/results.md), and
   the forearms and hands against the torso, pelvis, head, thighs and the other forearm (a resting hand
   sank into its thigh, a reaching forearm passed into the chest). The upper arms, which touch the torso at
   the shoulder, are left out. Forearm and torso slide on each other with little friction (skin on
