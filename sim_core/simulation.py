@@ -23,6 +23,7 @@ once, with the data put back to the last state checked sound.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 
@@ -44,6 +45,25 @@ BAD_STATE = {              # MuJoCo warnings that mean the simulated state is no
     mujoco.mjtWarning.mjWARN_BADQPOS: "MuJoCo found a non-finite position",
     mujoco.mjtWarning.mjWARN_BADCTRL: "MuJoCo found a non-finite control",
 }
+
+
+def _quiet(message: str) -> None:
+    """MuJoCo's warning handler while a Simulation runs: its default prints the warning and appends it to
+    MUJOCO_LOG.TXT in the working folder; a run reports bad states itself (``Simulation.diverged``)."""
+
+
+@contextlib.contextmanager
+def quiet_mujoco():
+    """Within the block MuJoCo's warnings go to ``_quiet``; the handler before it is restored after."""
+    previous = mujoco.get_mju_user_warning()
+    if previous is _quiet:
+        yield
+        return
+    mujoco.set_mju_user_warning(_quiet)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 def park_ball(data: mujoco.MjData, layout: Layout) -> None:
@@ -128,10 +148,17 @@ class Simulation:
 
     def run(self, episode, fps: float | None = None) -> None:
         """Step until ``episode.finished``, recording an output frame at the step nearest each multiple of
-        1 / ``fps`` s (None: no frames)."""
-        m, d = self.model, self.data
+        1 / ``fps`` s (None: no frames). MuJoCo's own warnings are kept quiet meanwhile (``quiet_mujoco``).
+        """
+        m = self.model
         frame_step = (lambda f: NEVER) if fps is None else (                   # noqa: E731
             lambda f: int(round(f / fps / m.opt.timestep)))
+        with quiet_mujoco():
+            self.step_until_finished(episode, frame_step)
+
+    def step_until_finished(self, episode, frame_step) -> None:
+        """The loop of ``run``: ``frame_step(f)`` is the physics step of output frame ``f``."""
+        m, d = self.model, self.data
         next_frame, step, close = 0, 0, False
         next_record = frame_step(0)
         while not self.diverged(step):

@@ -30,13 +30,15 @@ def test_a_walk_records_its_frames_at_the_output_rate():
 
 
 def test_a_stand_pushed_with_a_billion_newtons_is_reported_as_diverged(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)                                # MuJoCo writes its warning to MUJOCO_LOG.TXT
+    monkeypatch.chdir(tmp_path)
     r = walk_to(None, push=(np.array([1e9, 0.0, 0.0]), 0.5, 0.2), max_time=2.0)
     assert r.outcome == "fell" and r.outcome != "stood"
     assert r.diagnostics["fell"] is True and r.diagnostics["diverged"] is True
     assert r.reason.startswith("the simulation diverged at t = 0.5")
     assert r.diagnostics["sim_seconds"] < 0.6                   # it ended at once
     json.dumps(r.summary(), allow_nan=False)                   # valid JSON
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()           # MuJoCo's own log is kept quiet
+    assert mujoco.get_mju_user_warning() is None               # and its handler given back
 
 
 @pytest.mark.parametrize("kwargs", [
@@ -50,7 +52,7 @@ def test_walk_to_refuses_what_it_cannot_simulate_in_plain_words(kwargs):
 
 
 def test_a_catch_whose_state_turns_non_finite_is_a_fall_reported_as_divergence(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)                                # MuJoCo writes its warning to MUJOCO_LOG.TXT
+    monkeypatch.chdir(tmp_path)
     episode = Episode(THROW, CatchConfig(), seed=0)
     control = episode.control
 
