@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-G = 9.81  # m/s^2
+G = 9.81  # m/s^2, standard gravity: the real ball of a recording falls under it
 COLUMNS = ("frame", "t_s", "ball_x_yup", "ball_y_yup", "ball_z_yup", "contact")
 
 

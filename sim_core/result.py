@@ -99,7 +99,7 @@ class EpisodeResult:
         meta["format_version"] = FORMAT_VERSION
         arrays = {k: np.asarray(getattr(self, k)) for k in self.ARRAYS}
         with open(path, "wb") as f:
-            np.savez_compressed(f, meta=np.array(json.dumps(meta)), **arrays)
+            np.savez_compressed(f, meta=np.array(json.dumps(finite(meta), allow_nan=False)), **arrays)
         return path
 
     @classmethod

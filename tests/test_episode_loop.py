@@ -70,13 +70,14 @@ def test_a_catch_whose_state_turns_non_finite_is_a_fall_reported_as_divergence(t
     json.dumps(r.summary(), allow_nan=False)
 
 
-def test_a_summary_never_holds_nan_or_infinity():
+def test_a_summary_and_a_saved_take_never_hold_nan_or_infinity(tmp_path):
     r = walk_to(None, max_time=0.2)
     r.diagnostics.update(peak=math.nan, far=math.inf, nested={"x": [1.0, -math.inf]})
     s = r.summary()
     assert s["peak"] is None and s["far"] is None and s["nested"] == {"x": [1.0, None]}
     json.dumps(s, allow_nan=False)
-    assert isinstance(r, EpisodeResult)
+    back = EpisodeResult.load(r.save(tmp_path / "take.npz"))        # the file's JSON holds None too
+    assert back.diagnostics["peak"] is None and back.diagnostics["nested"] == {"x": [1.0, None]}
 
 
 def _sim_in_pose(pelvis_height: float, roll: float = 0.0) -> Simulation:
