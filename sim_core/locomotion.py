@@ -54,7 +54,10 @@ class Gait:
     body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]),
     turn_deadband_deg (a heading error up to this is corrected standing, without stepping),
     swing_turn_limit rad (the most the swing hip turns the foot toward the heading in one step),
-    vertical_damping (the stance COM's vertical damping as a share of com_kd).
+    vertical_damping (the stance COM's vertical damping as a share of com_kd),
+    max_forward, max_back and max_aside m (the farthest a swing foot lands ahead of, behind and beside the
+    COM), lead_aside m/s (a walk from double stance steps first with the left leg when the velocity it
+    goes at has more than this toward the left, else with the right).
     """
 
     step_time: float = 0.4
@@ -88,6 +91,10 @@ class Gait:
     turn_deadband_deg: float = 8.0
     swing_turn_limit: float = 0.6
     vertical_damping: float = 0.2
+    max_forward: float = 0.55
+    max_back: float = 0.45
+    max_aside: float = 0.5
+    lead_aside: float = 0.05
 
 
 def heading_frame(yaw: float) -> np.ndarray:
@@ -204,7 +211,7 @@ class Stepper:
         forward = inverted_pendulum_step(v_fwd, h, self.body.g) + g.feedback_forward * (v_fwd - vd_fwd)
         left = inverted_pendulum_step(v_left, h, self.body.g) + g.feedback_lateral * (v_left - vd_left)
         left += (0.5 if swing == "L" else -0.5) * g.stance_width
-        forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
+        forward, left = min(max(forward, -g.max_back), g.max_forward), min(max(left, -g.max_aside), g.max_aside)
         left = max(left, g.own_side) if swing == "L" else min(left, -g.own_side)
         if stance_foot is not None and g.foot_gap > 0:     # the feet stay apart: legs do not pass each other
             fx, fy = float(stance_foot[0]) - cx, float(stance_foot[1]) - cy

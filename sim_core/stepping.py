@@ -131,7 +131,7 @@ class Stepping:
         yaw = self.balance.heading(data)
         ux, uy = v_des.tolist() if need_walk else self.kin.com_vel.tolist()[:2]
         left = math.cos(yaw) * ux + math.sin(yaw) * uy      # the velocity's part toward the left
-        stance = "R" if left > 0.05 else "L"          # step first with the leg on the side to go
+        stance = "R" if left > self.gait.lead_aside else "L"   # step first with the leg on the side to go
         st.start(t, stance, data.xpos[self.layout.foot[OTHER[stance]]], first=speed < FROM_REST)
         return walking
 
