@@ -2,9 +2,10 @@
 
 ``body_facts(model)`` measures a model of the catcher (rigs/catcher/catcher.xml, or any MJCF with the same
 body, site and geom names): shoulder positions, arm and leg segment lengths, palm half thickness, ankle
-height, pelvis height, mass and gravity. ``catcher_body()`` holds those of the bundled model. A body of
-other proportions changes the planner's reach, the controllers' arm and leg lengths and the standing
-pose's height without edits elsewhere. The arms are alike and so are the legs: the left ones are measured.
+height, pelvis height and gravity (the character's mass is model.Layout.mass). ``catcher_body()`` holds
+those of the bundled model. A body of other proportions changes the planner's reach, the controllers' arm
+and leg lengths and the standing pose's height without edits elsewhere. The arms are alike and so are the
+legs: the left ones are measured.
 """
 
 from __future__ import annotations
@@ -32,8 +33,7 @@ class BodyFacts:
     shoulder: side -> (3,) shoulder joint centre in the rest pose (upright, the pelvis over the origin);
     upper_arm: shoulder to elbow; lower_arm: elbow to the palm's centre; palm_half_thickness: half the
     hand box's thin side; thigh: hip to knee; shin: knee to ankle; ankle_height: ankle above the sole;
-    pelvis_height: the pelvis above the floor in the rest pose; mass: kg of the character; gravity: (3,)
-    m/s^2.
+    pelvis_height: the pelvis above the floor in the rest pose; gravity: (3,) m/s^2.
     """
 
     shoulder: dict
@@ -44,7 +44,6 @@ class BodyFacts:
     shin: float
     ankle_height: float
     pelvis_height: float
-    mass: float
     gravity: np.ndarray
 
     @property
@@ -86,7 +85,6 @@ def body_facts(model: mujoco.MjModel) -> BodyFacts:
         thigh=length("shin.L"), shin=length("foot.L"),
         ankle_height=float(model.geom_size[foot, 2] - model.geom_pos[foot, 2]),
         pelvis_height=float(model.body_pos[model.body("pelvis").id, 2]),
-        mass=float(model.body_subtreemass[model.body("pelvis").id]),
         gravity=model.opt.gravity.copy())
 
 

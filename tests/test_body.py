@@ -21,7 +21,7 @@ def test_the_bundled_catchers_facts():
     assert body.arm_reach == pytest.approx(0.661)               # 0.3255 + 0.2555 + the palm 0.08 m on
     assert body.palm_half_thickness == 0.025
     assert body.leg_length == pytest.approx(0.86) and body.ankle_height == pytest.approx(0.07)
-    assert body.pelvis_height == pytest.approx(0.93) and body.mass == pytest.approx(70.0)
+    assert body.pelvis_height == pytest.approx(0.93)
     assert body.g == 9.81 and body.gravity.tolist() == [0.0, 0.0, -9.81]
 
 
