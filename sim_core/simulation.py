@@ -119,9 +119,9 @@ class Simulation:
 
     ``settled``: start from the cached settled standing state (``standing_state``) with the ball parked;
     otherwise from the model's rest pose. After ``run``: frames [(t s, body positions (15, 3) m, body
-    quaternions (15, 4), ball position (3,) m, phase index)], max_external_force N, max_torque_fraction,
-    slips (m, one per step taken), fell_at s and fall_reason, diverged_at s and diverged_reason (None and
-    "" while they did not happen).
+    quaternions (15, 4), ball position (3,) m, phase index)], max_external N (the largest external force
+    on the character), max_torque_fraction, slips (m, one per step taken), fell_at s and fall_reason,
+    diverged_at s and diverged_reason (None and "" while they did not happen).
     """
 
     def __init__(self, ball: BallSpec, gains: dict, ready: bool, settled: bool = True):
