@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import json
+import math
 
 import mujoco
 import numpy as np
@@ -145,6 +146,7 @@ class Simulation:
         self.diverged_at, self.diverged_reason = None, ""
         self.ticks = 0
         self._sound = (self.data.qpos.copy(), self.data.qvel.copy(), self.data.time)
+        self._warnings = [self.data.warning[w] for w in BAD_STATE]   # live views of MuJoCo's counters
 
     def run(self, episode, fps: float | None = None) -> None:
         """Step until ``episode.finished``, recording an output frame at the step nearest each multiple of
@@ -154,10 +156,13 @@ class Simulation:
         frame_step = (lambda f: NEVER) if fps is None else (                   # noqa: E731
             lambda f: int(round(f / fps / m.opt.timestep)))
         with quiet_mujoco():
-            self.step_until_finished(episode, frame_step)
+            step = self.step_until_finished(episode, frame_step)
+            if self.diverged_at is None:
+                self.diverged(step, final=True)
 
-    def step_until_finished(self, episode, frame_step) -> None:
-        """The loop of ``run``: ``frame_step(f)`` is the physics step of output frame ``f``."""
+    def step_until_finished(self, episode, frame_step) -> int:
+        """The loop of ``run``: ``frame_step(f)`` is the physics step of output frame ``f``. Returns the
+        steps taken."""
         m, d = self.model, self.data
         next_frame, step, close = 0, 0, False
         next_record = frame_step(0)
@@ -184,6 +189,7 @@ class Simulation:
             step += chunk
             if chunk == 1:
                 episode.after_step()
+        return step
 
     def tick(self, command: Command) -> None:
         """One controller tick: the controls of ``command``, stance slip, the honesty measures and, every
@@ -229,19 +235,26 @@ class Simulation:
         force, start, duration = self.push
         self.data.xfrc_applied[self.torso, :3] = force if start <= self.data.time < start + duration else 0.0
 
-    def diverged(self, step: int) -> bool:
-        """Whether the simulation has diverged (a BAD_STATE warning or a non-finite qpos, qvel or qacc) by
-        ``step``; if so, notes when and why and puts the data back to the last sound state."""
+    def diverged(self, step: int, final: bool = False) -> bool:
+        """Whether the simulation has diverged by ``step``: a BAD_STATE warning (MuJoCo checks the state
+        at every step), or, at controller ticks and at the end (``final``), a non-finite or huge qpos, qvel
+        or qacc. If so, notes when and why and puts the data back to the last state checked sound (the
+        last tick's)."""
         d = self.data
-        what = next((words for w, words in BAD_STATE.items() if d.warning[w].number), "")
-        if not what and not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
-                             and np.isfinite(d.qacc).all()):
-            what = "the state became non-finite"
-        if not what:
-            qpos, qvel, _ = self._sound
-            qpos[:], qvel[:] = d.qpos, d.qvel
-            self._sound = (qpos, qvel, d.time)
-            return False
+        what = next((words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number), "")
+        if what or not (final or step % CONTROL_EVERY == 0):
+            return bool(what) and self.restore(step, what)
+        if not math.isfinite(float(d.qpos @ d.qpos) + float(d.qvel @ d.qvel) + float(d.qacc @ d.qacc)):
+            return self.restore(step, "the state became non-finite")
+        qpos, qvel, _ = self._sound
+        qpos[:], qvel[:] = d.qpos, d.qvel
+        self._sound = (qpos, qvel, d.time)
+        return False
+
+    def restore(self, step: int, what: str) -> bool:
+        """Note a divergence at ``step`` because of ``what`` and put the data back to the last sound state;
+        returns True."""
+        d = self.data
         t = step * self.model.opt.timestep
         self.diverged_at = t
         self.diverged_reason = f"the simulation diverged at t = {t:.3f} s ({what})"
