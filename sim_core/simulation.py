@@ -23,6 +23,7 @@ once, with the data put back to the last state checked sound.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import math
@@ -47,6 +48,25 @@ BAD_STATE = {              # MuJoCo warnings that mean the simulated state is no
 }
 
 
+def _quiet(message: str) -> None:
+    """MuJoCo's warning handler while a Simulation runs: its default prints the warning and appends it to
+    MUJOCO_LOG.TXT in the working folder; a run reports bad states itself (``Simulation.diverged``)."""
+
+
+@contextlib.contextmanager
+def quiet_mujoco():
+    """Within the block MuJoCo's warnings go to ``_quiet``; the handler before it is restored after."""
+    previous = mujoco.get_mju_user_warning()
+    if previous is _quiet:
+        yield
+        return
+    mujoco.set_mju_user_warning(_quiet)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 def park_ball(data: mujoco.MjData, layout: Layout) -> None:
     """Put the ball out of the way, at rest on the floor far behind the catcher."""
     a, d = layout.ball_qpos, layout.ball_dof
@@ -66,8 +86,7 @@ def _standing_state(ball: BallSpec, gains_json: str, ready: bool) -> tuple[np.nd
     sim = Simulation(ball, json.loads(gains_json), ready, settled=False)
     model, data, layout, body = sim.model, sim.data, sim.layout, sim.body
     data.qpos[layout.qpos] = body.q_stand
-    bend = np.radians(body.gains["stand"]["knee_bend_deg"])
-    data.qpos[2] = 0.93 - 0.86 * (1.0 - math.cos(bend)) + 0.002
+    data.qpos[2] = body.facts.standing_pelvis_height(body.gains["stand"]["knee_bend_deg"])
     park_ball(data, layout)
     mujoco.mj_forward(model, data)
     sim.run(Settle(sim, int(SETTLE_SECONDS / model.opt.timestep)))
@@ -101,9 +120,9 @@ class Simulation:
 
     ``settled``: start from the cached settled standing state (``standing_state``) with the ball parked;
     otherwise from the model's rest pose. After ``run``: frames [(t s, body positions (15, 3) m, body
-    quaternions (15, 4), ball position (3,) m, phase index)], max_external_force N, max_torque_fraction,
-    slips (m, one per step taken), fell_at s and fall_reason, diverged_at s and diverged_reason (None and
-    "" while they did not happen).
+    quaternions (15, 4), ball position (3,) m, phase index)], max_external N (the largest external force
+    on the character), max_torque_fraction, slips (m, one per step taken), fell_at s and fall_reason,
+    diverged_at s and diverged_reason (None and "" while they did not happen).
     """
 
     def __init__(self, ball: BallSpec, gains: dict, ready: bool, settled: bool = True):
@@ -127,13 +146,24 @@ class Simulation:
         self.diverged_at, self.diverged_reason = None, ""
         self.ticks = 0
         self._sound = (self.data.qpos.copy(), self.data.qvel.copy(), self.data.time)
+        self._warnings = [self.data.warning[w] for w in BAD_STATE]   # live views of MuJoCo's counters
 
     def run(self, episode, fps: float | None = None) -> None:
         """Step until ``episode.finished``, recording an output frame at the step nearest each multiple of
-        1 / ``fps`` s (None: no frames)."""
-        m, d = self.model, self.data
+        1 / ``fps`` s (None: no frames). MuJoCo's own warnings are kept quiet meanwhile (``quiet_mujoco``).
+        """
+        m = self.model
         frame_step = (lambda f: NEVER) if fps is None else (                   # noqa: E731
             lambda f: int(round(f / fps / m.opt.timestep)))
+        with quiet_mujoco():
+            step = self.step_until_finished(episode, frame_step)
+            if self.diverged_at is None:
+                self.diverged(step, final=True)
+
+    def step_until_finished(self, episode, frame_step) -> int:
+        """The loop of ``run``: ``frame_step(f)`` is the physics step of output frame ``f``. Returns the
+        steps taken."""
+        m, d = self.model, self.data
         next_frame, step, close = 0, 0, False
         next_record = frame_step(0)
         while not self.diverged(step):
@@ -159,6 +189,7 @@ class Simulation:
             step += chunk
             if chunk == 1:
                 episode.after_step()
+        return step
 
     def tick(self, command: Command) -> None:
         """One controller tick: the controls of ``command``, stance slip, the honesty measures and, every
@@ -204,19 +235,26 @@ class Simulation:
         force, start, duration = self.push
         self.data.xfrc_applied[self.torso, :3] = force if start <= self.data.time < start + duration else 0.0
 
-    def diverged(self, step: int) -> bool:
-        """Whether the simulation has diverged (a BAD_STATE warning or a non-finite qpos, qvel or qacc) by
-        ``step``; if so, notes when and why and puts the data back to the last sound state."""
+    def diverged(self, step: int, final: bool = False) -> bool:
+        """Whether the simulation has diverged by ``step``: a BAD_STATE warning (MuJoCo checks the state
+        at every step), or, at controller ticks and at the end (``final``), a non-finite or huge qpos, qvel
+        or qacc. If so, notes when and why and puts the data back to the last state checked sound (the
+        last tick's)."""
         d = self.data
-        what = next((words for w, words in BAD_STATE.items() if d.warning[w].number), "")
-        if not what and not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
-                             and np.isfinite(d.qacc).all()):
-            what = "the state became non-finite"
-        if not what:
-            qpos, qvel, _ = self._sound
-            qpos[:], qvel[:] = d.qpos, d.qvel
-            self._sound = (qpos, qvel, d.time)
-            return False
+        what = next((words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number), "")
+        if what or not (final or step % CONTROL_EVERY == 0):
+            return bool(what) and self.restore(step, what)
+        if not math.isfinite(float(d.qpos @ d.qpos) + float(d.qvel @ d.qvel) + float(d.qacc @ d.qacc)):
+            return self.restore(step, "the state became non-finite")
+        qpos, qvel, _ = self._sound
+        qpos[:], qvel[:] = d.qpos, d.qvel
+        self._sound = (qpos, qvel, d.time)
+        return False
+
+    def restore(self, step: int, what: str) -> bool:
+        """Note a divergence at ``step`` because of ``what`` and put the data back to the last sound state;
+        returns True."""
+        d = self.data
         t = step * self.model.opt.timestep
         self.diverged_at = t
         self.diverged_reason = f"the simulation diverged at t = {t:.3f} s ({what})"

@@ -5,16 +5,15 @@ Seeds used here are not the ones the controllers were tuned on (tools/tune.py us
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
 from sim_core import controllers as ctl
+from sim_core import reachability
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
@@ -95,10 +94,10 @@ def test_fast_controller_tick_matches_reference_functions(com_gains):
     stand = body.gains["stand"]
     kp, kd = com_gains or (stand["com_kp"], stand["com_kd"])
     force = kp * (target - kin.com) - kd * kin.com_vel
-    for side, share in zip("LR", body.weight_shares(data)):
+    for side, share in zip("LR", body.balance.weight_shares(data)):
         ref += ctl.com_force(kin, 0.5 * force, layout.leg[side])
         hip = data.xpos[layout.model_body(f"thigh.{side}")]
-        support = np.array([0.0, 0.0, share * layout.mass * 9.81])
+        support = np.array([0.0, 0.0, share * layout.mass * body.facts.g])
         ref -= ctl.point_force(kin, hip, support, layout.leg[side])
     t_pelvis = (stand["pelvis_kp"] * ctl.orientation_error(np.array([1.0, 0, 0, 0]), data.xquat[layout.pelvis])
                 - stand["pelvis_kd"] * data.cvel[layout.pelvis, :3])
@@ -148,7 +147,7 @@ def test_reach_tier_is_caught_on_fresh_seeds():
     assert out["fall_rate"] == 0.0
     assert out["max_external_force"] == 0.0
     assert out["max_torque_fraction"] <= 1.0
-    # the contact bounds of the planner issue, as shares of the catches
+    # the contact bounds (peak force within 1.5 F_max, travel within 30 % of d_s), as shares of the catches
     assert 0.0 <= out["share_peak_within_1.5_f_max"] <= 1.0 and 0.0 <= out["share_travel_within_30pct"] <= 1.0
     assert out["median_peak_over_f_max"] == pytest.approx(out["median_peak_hand_force"] / CatchConfig.f_max)
     assert out["median_peak_give_force"] < out["median_peak_hand_force"]
@@ -228,6 +227,12 @@ def test_unreachable_ball_is_declined_with_a_reason():
     assert r.outcome == "declined" and r.reason == p.reason
 
 
+@pytest.mark.parametrize("strategy, words", [("left", "with the left hand,"), ("both", "with both hands,")])
+def test_a_declined_throw_names_its_hands_in_plain_words(strategy, words):
+    p = plan(ThrowSpec.aimed([0, -6, 1.6], [3.0, 0, 1.3], 1.0), CatchConfig(strategy=strategy))
+    assert p.declined and words in p.reason and "hand(s)" not in p.reason
+
+
 def test_suite_throws_depend_only_on_seed_and_index():
     a = standard_suite(10, 4)
     b = standard_suite(5, 4)
@@ -301,9 +306,9 @@ def test_the_palm_meets_the_ball_moving_with_it():
     assert r.outcome == "caught", r.reason
     start = next(p["start"] for p in r.phases if p["phase"] == "catching")
     assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
-    assert ep.give.speed > 1.0                                       # m/s along the ball's path
+    assert ep.grasp.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
-    # the episode reports the planner issue's bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
+    # the episode reports the contact bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
     assert r.diagnostics["peak_within_bound"] is (r.diagnostics["peak_hand_force"] <= 1.5 * CatchConfig.f_max)
     assert r.diagnostics["travel_within_bound"] is True
     # the peak is the impact's: once it is over, the give stops the ball within 1.5 F_max
@@ -321,7 +326,7 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0
     # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 2.1 cm per step
     # (median) and 7 cm on its fastest step; over the walk tier 2.3-2.4 cm (median), 90 % under 8 cm
-    assert d["steps"] >= 2 and np.median(episode.slips) < 0.03 and max(episode.slips) < 0.15    # m
+    assert d["steps"] >= 2 and np.median(episode.sim.slips) < 0.03 and max(episode.sim.slips) < 0.15    # m
     pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
     assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
 
@@ -374,8 +379,8 @@ def test_the_legs_collide_with_each_other_and_the_arms_with_the_body():
 
 def test_a_two_handed_catch_in_front_of_the_chest_keeps_the_forearms_out_of_it():
     """Two palms meeting a ball close in front of the chest: the planner meets it at least NEAREST from the
-    shoulders and the torso clearance keeps the forearms off the chest (with the old planner and no
-    clearance they went 11 cm into it, docs/results.md); only the contact's softness is left."""
+    shoulders and the torso clearance keeps the forearms off the chest (without them the forearms go 11 cm
+    into it, docs/results.md); only the contact's softness is left."""
     episode = Episode(ThrowSpec.aimed([0.3, -6, 1.6], [0.05, 0.0, 1.35], 1.0), CatchConfig(), seed=0)
     model, data = episode.model, episode.data
     torso, nearest, ft = model.geom("torso").id, [1.0], np.zeros(6)
@@ -412,12 +417,9 @@ def test_a_swing_foot_that_touches_the_floor_lands_once_its_step_is_past_touch_d
 
 
 def test_an_ideal_sidestep_bounds_the_hurried_walk():
-    """tools/walk_speed_needed.py: the pendulum bound on a walking sidestep is faster at a quicker step,
-    starts after the reaction time, and lies above what the hurried walk really covers."""
-    spec = importlib.util.spec_from_file_location(
-        "walk_speed_needed", Path(__file__).resolve().parents[1] / "tools" / "walk_speed_needed.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    """reachability: the pendulum bound on a walking sidestep is faster at a quicker step, starts after the
+    reaction time, and lies above what the hurried walk really covers."""
+    tool = reachability
     assert tool.fastest_sidestep(0.22) > tool.fastest_sidestep(0.27) > 1.0          # m/s
     assert tool.sidestep_distance(0.15) == 0.0                                   # still reacting
     d = [tool.sidestep_distance(t, reaction=0.0) for t in (0.6, 1.0, 1.4)]
@@ -448,5 +450,5 @@ def test_a_walking_catch_with_time_to_spare_paces_its_walk():
     expected = np.linalg.norm(p.walk_to - com) / (p.interception_time - lead - t)
     assert episode.walk_pace(t, p.walk_to) == pytest.approx(expected)
     assert episode.walk_pace(p.interception_time - lead, p.walk_to) is None
-    episode.contact_time = t
+    episode.grasp.contact_time = t
     assert episode.walk_pace(t, p.walk_to) == 0.0
