@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..sim_core.cli_args import throw_items
 from ..sim_core.config import CatchConfig
 from ..sim_core.throws import TIERS, ThrowSpec, episode_seed, suite_throw
 
@@ -52,34 +53,13 @@ def suite_jobs(seed: int, indices, *, tiers=TIERS, strategy: str = "auto") -> li
     return jobs
 
 
-def list_jobs(items: list, *, seed: int = 0, strategy: str = "auto") -> list[TakeJob]:
-    """Takes for a JSON list of throws: each item is ``ThrowSpec.from_dict``'s input (an aim
-    {"release", "arrival", "flight_time"} or {"release", "velocity"}, optional "ball"), plus optional
-    "name", "seed" (default ``seed`` + position) and "strategy". Raises ValueError naming the bad item."""
-    if not isinstance(items, list) or not items:
-        raise ValueError("the throws file must hold a non-empty JSON list of throws")
-    jobs, names = [], set()
-    for k, item in enumerate(items):
-        where = f"throw {k} of the list"
-        if not isinstance(item, dict):
-            raise ValueError(f"{where} is not a JSON object")
-        try:
-            throw = ThrowSpec.from_dict(item)
-        except (KeyError, TypeError) as e:
-            raise ValueError(f"{where} lacks {e}; give release + arrival + flight_time, or release + velocity")
-        except ValueError as e:
-            raise ValueError(f"{where}: {e}") from e
-        name = str(item.get("name", f"t{k:05d}"))
-        if not name or any(c in name for c in '/\\:*?"<>|') or name in names:
-            raise ValueError(f"{where}: name {name!r} is empty, repeated or not a file name")
-        names.add(name)
-        strat = str(item.get("strategy", strategy)).lower()
-        CatchConfig(strategy=strat)                              # checks the value
-        jobs.append(TakeJob(name=name, throw=throw, seed=int(item.get("seed", seed + k)), strategy=strat,
-                            arrival=tuple(item["arrival"]) if "arrival" in item else None,
-                            flight_time=float(item["flight_time"]) if "flight_time" in item else None,
-                            info={"list_index": k}))
-    return jobs
+def list_jobs(items, *, seed: int = 0, strategy: str = "auto") -> list[TakeJob]:
+    """Takes for a JSON list of throws (``sim_core.cli_args.throw_items``: an aim {"release", "arrival",
+    "flight_time"} or {"release", "velocity"}, optional "ball", "name", "seed" (default ``seed`` +
+    position) and "strategy"). Raises UsageError naming the bad throw."""
+    return [TakeJob(name=t.name, throw=t.throw, seed=t.seed, strategy=t.strategy, arrival=t.arrival,
+                    flight_time=t.flight_time, info={"list_index": k})
+            for k, t in enumerate(throw_items(items, seed=seed, strategy=strategy))]
 
 
 @dataclass(frozen=True)

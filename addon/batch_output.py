@@ -31,7 +31,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ..sim_core.result import jsonable
+from ..sim_core.cli_args import json_safe
 from .batch_jobs import BatchOptions, TakeJob
 
 STAGING_PREFIX = ".catch_motion_partial_"
@@ -50,10 +50,11 @@ def check_writable(folder: Path) -> None:
 
 
 def write_json(path: Path, data) -> None:
-    """Write ``data`` as JSON to ``path`` atomically (a temporary file, then rename)."""
+    """Write ``data`` as strict JSON (non-finite numbers as null) to ``path`` atomically (a temporary file,
+    then rename)."""
     path = Path(path)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1, default=jsonable) + "\n")
+    tmp.write_text(json.dumps(json_safe(data), indent=1, allow_nan=False) + "\n")
     os.replace(tmp, path)
 
 

@@ -24,27 +24,19 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import signal
 import sys
 
-from ..sim_core.result import jsonable
+from ..sim_core.cli_args import ArgumentParser, UsageError, file_name, finite_number, json_line
 from ..sim_core.throws import TIERS
 from .cli_bench import cmd_bench
-from .cli_common import (EMITTED, UsageError, add_render, add_sim, add_throw, check_name, engine, finite,
-                         index_range, log, nonneg_int, positive_int, resolution)
+from .cli_common import (EMITTED, add_render, add_sim, add_throw, engine, index_range, log, nonneg_int,
+                         positive_int, resolution)
 from .commands import cmd_batch, cmd_compare, cmd_eval, cmd_generate, cmd_sweep, cmd_train
 from .demo import cmd_demo
 
 CLI_ID = "catch_motion"
-
-
-class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors raise UsageError (exit 2 with one line) instead of exiting."""
-
-    def error(self, message):
-        raise UsageError(f"{self.prog}: {message}")
 
 
 class Terminated(KeyboardInterrupt):
@@ -95,9 +87,9 @@ def _stdout_to_stderr():
 # ---- the parser -----------------------------------------------------------------------------------
 
 def parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="catch_motion", description="Catch Motion on the command line "
+    p = ArgumentParser(prog="catch_motion", description="Catch Motion on the command line "
                 "(blender -b -c catch_motion <command> ...)")
-    sub = p.add_subparsers(dest="command", parser_class=_Parser, metavar="command")
+    sub = p.add_subparsers(dest="command", parser_class=ArgumentParser, metavar="command")
 
     d = sub.add_parser("demo", help="the default throw: demo.blend and a strip picture demo.png")
     d.add_argument("--out", default="out", help="output folder")
@@ -111,7 +103,7 @@ def parser() -> argparse.ArgumentParser:
     add_throw(g)
     add_sim(g, seed_help="simulation seed (with --suite-seed, default: the suite's own)")
     g.add_argument("--out", default="out", help="output folder")
-    g.add_argument("--name", type=check_name, default=None, help="take name (default: 'take' or the suite name)")
+    g.add_argument("--name", type=file_name, default=None, help="take name (default: 'take' or the suite name)")
     g.add_argument("--overwrite", action="store_true", help="replace a take of the same name in --out")
     add_render(g)
     g.set_defaults(run=cmd_generate)
@@ -126,24 +118,24 @@ def parser() -> argparse.ArgumentParser:
     add_sim(b, seed_help="suite seed (the takes' own simulation seeds derive from it and their index)")
     b.add_argument("--out", required=True, help="output folder")
     b.add_argument("--single-file", action="store_true", help="all takes in one .blend, a scene per take")
-    b.add_argument("--blend-name", type=check_name, default="batch", help="name of the --single-file .blend")
+    b.add_argument("--blend-name", type=file_name, default="batch", help="name of the --single-file .blend")
     b.add_argument("--resume", action="store_true", help="skip takes that are already finished")
     b.add_argument("--jobs", type=positive_int, default=1, help="simulation worker processes")
-    b.add_argument("--summary", type=check_name, default="summary.json", help="summary file name")
+    b.add_argument("--summary", type=file_name, default="summary.json", help="summary file name")
     b.add_argument("--list", action="store_true",
                    help="only list the takes (name, tier, seed, finished or not); simulate nothing")
     add_render(b)
     b.set_defaults(run=cmd_batch)
 
     s = sub.add_parser("sweep", help="catchability map over arrival points (PNG + JSON)")
-    s.add_argument("--flight-time", type=finite, default=1.0, help="s")
-    s.add_argument("--release", nargs=3, type=finite, default=[0.0, -6.0, 1.6], metavar=("X", "Y", "Z"))
+    s.add_argument("--flight-time", type=finite_number, default=1.0, help="s")
+    s.add_argument("--release", nargs=3, type=finite_number, default=[0.0, -6.0, 1.6], metavar=("X", "Y", "Z"))
     s.add_argument("--sideways", default="-2:2:17", help="MIN:MAX:COUNT arrival X, m")
     s.add_argument("--height", default="0.3:2.3:11", help="MIN:MAX:COUNT arrival height, m")
-    s.add_argument("--depth", type=finite, default=0.0, help="arrival Y, m (0 = the frontal plane)")
+    s.add_argument("--depth", type=finite_number, default=0.0, help="arrival Y, m (0 = the frontal plane)")
     s.add_argument("--jobs", type=positive_int, default=1)
     s.add_argument("--out", default="out", help="output folder")
-    s.add_argument("--name", type=check_name, default="sweep", help="file names <name>.png/.json")
+    s.add_argument("--name", type=file_name, default="sweep", help="file names <name>.png/.json")
     s.add_argument("--width", type=positive_int, default=1400, help="picture width, px")
     add_sim(s)
     s.set_defaults(run=cmd_sweep)
@@ -200,7 +192,7 @@ def main(argv=None) -> int:
         EMITTED.append({"error": msg})
         code = 1
     if EMITTED:
-        print(json.dumps(EMITTED[-1], default=jsonable), flush=True)
+        print(json_line(EMITTED[-1]), flush=True)
     return code
 
 

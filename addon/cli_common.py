@@ -1,29 +1,27 @@
-"""What the command-line commands share: usage errors, progress and the command's JSON line, argument
-types and option groups, and the default throw."""
+"""What the add-on's commands share: progress and the command's JSON line, the argument types and option
+groups of the add-on (throw and catch options come from ``sim_core.cli_args``, the same as
+``python -m sim_core``), and the default throw."""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import sys
 from pathlib import Path
 
-from ..sim_core.config import STRATEGIES, CatchConfig
+from ..sim_core.cli_args import Aim, UsageError, add_config_args, add_throw_args, config_from_args, whole_number
 from ..sim_core.model import BallSpec
 from ..sim_core.throws import ThrowSpec
 from . import render, scene_setup
 from .batch_jobs import RenderOptions
 
-DEFAULT_FLIGHT = 1.0
-
-
-
-class UsageError(ValueError):
-    """Bad arguments or input: exit code 2 with a one-line message."""
+DEFAULT_FLIGHT = 1.0   # s: the add-on's default throw, from the Thrower to the Target empty
+DEFAULT_AIM = Aim(tuple(scene_setup.THROWER_OFFSET), tuple(scene_setup.TARGET_OFFSET), DEFAULT_FLIGHT)
+positive_int, nonneg_int = whole_number(1), whole_number(0)
 
 
 def log(msg: str) -> None:
+    """A progress line on stderr."""
     print(msg, file=sys.stderr, flush=True)
 
 
@@ -37,40 +35,8 @@ def emit(obj: dict) -> None:
 
 # ---- argument types -------------------------------------------------------------------------------
 
-def int_at_least(low: int):
-    """An argparse type: a whole number of at least ``low``."""
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if v < low:
-            raise argparse.ArgumentTypeError(f"{v} must be at least {low}")
-        return v
-    return parse
-
-
-positive_int, nonneg_int = int_at_least(1), int_at_least(0)
-
-
-def fps_arg(text: str) -> int:
-    v = positive_int(text)
-    if v > 240:
-        raise argparse.ArgumentTypeError(f"{v} frames/s is above 240")
-    return v
-
-
-def finite(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return v
-
-
 def resolution(text: str) -> tuple[int, int]:
+    """argparse type: WIDTHxHEIGHT in pixels, each 16-8192."""
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
@@ -81,6 +47,7 @@ def resolution(text: str) -> tuple[int, int]:
 
 
 def index_range(text: str) -> range:
+    """argparse type: FIRST:END, the suite indices FIRST..END-1."""
     try:
         a, b = (int(v) for v in text.split(":"))
     except ValueError:
@@ -91,45 +58,27 @@ def index_range(text: str) -> range:
 
 
 def engine(text: str) -> str:
+    """argparse type: a render engine of ``render.ENGINES`` (any case)."""
     key = text.upper()
     if key not in render.ENGINES:
         raise argparse.ArgumentTypeError(f"{text!r} must be one of {', '.join(render.ENGINES)}")
     return key
 
 
-def check_name(name: str) -> str:
-    if not name or any(c in name for c in '/\\:*?"<>|') or name.startswith("."):
-        raise argparse.ArgumentTypeError(f"{name!r} is not a usable file name")
-    return name
-
-
 # ---- shared options -------------------------------------------------------------------------------
 
 def add_throw(p) -> None:
-    g = p.add_argument_group("throw (default: the add-on's default aim, beside the right shoulder)")
-    g.add_argument("--release", nargs=3, type=finite, metavar=("X", "Y", "Z"), help="release point, m")
-    g.add_argument("--arrival", nargs=3, type=finite, metavar=("X", "Y", "Z"),
-                   help="where the ball is after --flight-time, m")
-    g.add_argument("--flight-time", type=finite, help="s from release to arrival")
-    g.add_argument("--velocity", nargs=3, type=finite, metavar=("VX", "VY", "VZ"),
-                   help="release velocity, m/s (instead of --arrival/--flight-time)")
-    g.add_argument("--suite-seed", type=nonneg_int, help="throw --index of the standard suite with this seed")
-    g.add_argument("--index", type=nonneg_int, help="with --suite-seed: the throw's index (default 0)")
-    g.add_argument("--mass", type=finite, default=BallSpec.mass, help="ball mass, kg")
-    g.add_argument("--radius", type=finite, default=BallSpec.radius, help="ball radius, m")
+    """The throw options of ``sim_core.cli_args``, an aim's missing parts from the default throw."""
+    add_throw_args(p, default_aim=DEFAULT_AIM)
 
 
 def add_sim(p, *, seed_help="simulation seed") -> None:
-    p.add_argument("--strategy", type=str.lower, default="auto", choices=STRATEGIES, help="hand(s) that catch")
-    p.add_argument("--seed", type=nonneg_int, default=0, help=seed_help)
-    p.add_argument("--fps", type=fps_arg, default=30, help="frames/s of the take")
-    p.add_argument("--schedule", type=str.lower, default=CatchConfig.schedule, choices=("fixed", "policy"),
-                   help="phase timing: fixed thresholds or the learned timing policy")
-    p.add_argument("--policy", default="", metavar="PATH",
-                   help="policy .npz for --schedule policy (default: the bundled one)")
+    """--strategy, --seed, --fps, --schedule and --policy (``sim_core.cli_args``)."""
+    add_config_args(p, f_max=False, seed_help=seed_help)
 
 
 def add_render(p, *, default_res="640x360") -> None:
+    """The rendering options of ``generate`` and ``batch``."""
     g = p.add_argument_group("rendering")
     g.add_argument("--render", action="store_true", help="render each take (PNG frames, or --video)")
     g.add_argument("--engine", type=engine, default="WORKBENCH", help="WORKBENCH (default), EEVEE or CYCLES")
@@ -140,12 +89,13 @@ def add_render(p, *, default_res="640x360") -> None:
 
 
 def render_opts(a) -> RenderOptions | None:
+    """The RenderOptions of the rendering options (None without --render)."""
     if not a.render:
         if a.video:
             raise UsageError("--video needs --render")
         return None
     return RenderOptions(engine=a.engine, resolution=a.resolution, frame_step=a.frame_step, video=a.video,
-                               samples=a.samples)
+                         samples=a.samples)
 
 
 def default_throw(ball: BallSpec = BallSpec(), flight_time: float = DEFAULT_FLIGHT):
@@ -156,14 +106,6 @@ def default_throw(ball: BallSpec = BallSpec(), flight_time: float = DEFAULT_FLIG
 
 def with_schedule(jobs: list, a) -> list:
     """``jobs`` with the --schedule/--policy of ``a``; a bad policy file is a usage error (exit 2)."""
-    if a.policy and a.schedule != "policy":
-        raise UsageError("--policy needs --schedule policy")
+    config_from_args(a)                     # UsageError naming the file if it is missing or bad
     policy = str(Path(a.policy).resolve()) if a.policy else ""
-    if a.schedule == "policy":
-        try:
-            from ..sim_core.policy import load_policy
-        except ImportError:
-            raise UsageError("--schedule policy: this version of sim_core has no timing policy") from None
-        load_policy(policy)                     # ValueError naming the file if it is missing or bad
     return [dataclasses.replace(j, schedule=a.schedule, policy=policy) for j in jobs]
-

@@ -3,42 +3,31 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from pathlib import Path
 
-from ..sim_core.model import BallSpec
+from ..sim_core.cli_args import UsageError, read_throw_args
 from ..sim_core.throws import TIERS, ThrowSpec
-from . import batch, scene_setup
+from . import batch
 from .batch_jobs import BatchOptions, TakeJob, list_jobs, suite_jobs
 from .batch_output import Layout, check_files, check_outputs, check_writable, finished_take, write_json
-from .cli_common import DEFAULT_FLIGHT, UsageError, default_throw, emit, log, render_opts, with_schedule
+from .cli_common import DEFAULT_AIM, default_throw, emit, log, render_opts, with_schedule
 
 
 def job_from_args(a, name: str) -> TakeJob:
-    """The one take ``generate`` makes (raises ValueError with a message for bad throw values)."""
-    ball = BallSpec(a.mass, a.radius)
-    if a.suite_seed is not None:
-        if a.release or a.arrival or a.velocity or a.flight_time is not None:
-            raise UsageError("give either --suite-seed/--index or --release/--arrival/--flight-time, not both")
-        job = suite_jobs(a.suite_seed, [a.index or 0], strategy=a.strategy)[0]
-        return TakeJob(name=name or job.name, throw=job.throw, seed=job.seed if a.seed == 0 else a.seed,
-                       strategy=a.strategy, info=job.info, arrival=job.arrival, flight_time=job.flight_time)
-    if a.index is not None:
-        raise UsageError("--index needs --suite-seed")
-    if a.velocity is not None:
-        if a.release is None:
-            raise UsageError("--velocity needs --release")
-        if a.arrival or a.flight_time is not None:
-            raise UsageError("give --velocity or --arrival/--flight-time, not both")
-        throw = ThrowSpec(tuple(a.release), tuple(a.velocity), ball)
-        return TakeJob(name=name or "take", throw=throw, seed=a.seed, strategy=a.strategy)
-    release = a.release if a.release is not None else scene_setup.THROWER_OFFSET
-    arrival = a.arrival if a.arrival is not None else scene_setup.TARGET_OFFSET
-    flight = a.flight_time if a.flight_time is not None else DEFAULT_FLIGHT
-    throw = ThrowSpec.aimed(release, arrival, flight, ball)
-    return TakeJob(name=name or "take", throw=throw, seed=a.seed, strategy=a.strategy,
-                   arrival=tuple(arrival), flight_time=float(flight))
+    """The one take ``generate`` makes (UsageError for bad or conflicting throw arguments)."""
+    args = read_throw_args(a, default_aim=DEFAULT_AIM)
+    if args.suite_seed is not None:
+        tiers = (args.tier,) if args.tier else TIERS
+        job = suite_jobs(args.suite_seed, [args.index], tiers=tiers, strategy=a.strategy)[0]
+        return dataclasses.replace(job, name=name or job.name, throw=args.throw,
+                                   seed=job.seed if a.seed == 0 else a.seed)
+    aim = args.aim
+    return TakeJob(name=name or "take", throw=args.throw, seed=a.seed, strategy=a.strategy,
+                   arrival=None if aim is None else tuple(aim.arrival),
+                   flight_time=None if aim is None else float(aim.flight_time))
 
 
 def batch_json(report: batch.BatchReport, opts: BatchOptions, command: str) -> dict:

@@ -11,12 +11,13 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..sim_core.cli_args import UsageError
 from ..sim_core.result import PHASES
 from . import keys, render
 from .batch_jobs import TakeJob, job_config
 from .batch_output import check_files, check_writable
 from .batch_scenes import build_take, fresh_file, save_blend
-from .cli_common import DEFAULT_FLIGHT, UsageError, default_throw, emit, log, with_schedule
+from .cli_common import DEFAULT_FLIGHT, default_throw, emit, log, with_schedule
 
 
 STRIP_SPAN = 1.8   # m: the strip starts when the ball is this close (horizontally) to the pelvis

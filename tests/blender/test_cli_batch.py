@@ -162,7 +162,7 @@ def test_throw_list_and_a_failed_take(cli, core, capfd, tmp_path, monkeypatch):
     (["batch", "--count", "2", "--out", "{tmp}", "--render", "--engine", "povray"], "--engine"),
     (["batch", "--count", "2", "--out", "{tmp}/file.txt/sub"], "cannot write"),
     (["batch", "--throws", "{tmp}/missing.json", "--out", "{tmp}"], "cannot read"),
-    (["batch", "--throws", "{tmp}/bad.json", "--out", "{tmp}"], "throw 1 of the list"),
+    (["batch", "--throws", "{tmp}/bad.json", "--out", "{tmp}"], "throw 1:"),
     (["generate", "--out", "{tmp}", "--flight-time", "0"], "flight time"),
     (["generate", "--out", "{tmp}", "--flight-time", "nan"], "finite"),
     (["generate", "--out", "{tmp}", "--release", "0.1", "0", "1"], "inside the catcher"),

@@ -26,6 +26,15 @@ def cli(context):
     return importlib.import_module(ADDON_MODULE + ".addon.cli")
 
 
+@pytest.fixture
+def no_simulation(catch_addon, monkeypatch):
+    """Any simulation fails the test: the command must stop before the work."""
+    def simulate(*a, **k):
+        raise AssertionError("simulated before the command's input and output paths were checked")
+
+    monkeypatch.setattr(importlib.import_module(ADDON_MODULE + ".sim_core.episode"), "simulate", simulate)
+
+
 def run(cli, capfd, *argv) -> tuple[int, dict, str]:
     """(exit code, the JSON of the last stdout line or {}, stderr) of one command."""
     code = cli.main([str(a) for a in argv])
@@ -147,17 +156,12 @@ def test_generate_refuses_to_replace_a_take(cli, capfd, tmp_path):
     (["sweep", "--out", "{tmp}/B", "--sideways=-0.5:0.5:2", "--height", "1:1.4:2"], {"B/sweep.json": "dir"},
      "sweep.json"),
 ])
-def test_output_paths_checked_before_the_work(cli, core, capfd, tmp_path, monkeypatch, argv, setup, words):
+def test_output_paths_checked_before_the_work(cli, no_simulation, capfd, tmp_path, argv, setup, words):
     for rel, kind in setup.items():
         path = tmp_path / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         path.mkdir() if kind == "dir" else path.write_text("in the way")
     before = sorted(str(p) for p in tmp_path.rglob("*"))
-
-    def simulate(*a, **k):
-        raise AssertionError("simulated before the output paths were checked")
-
-    monkeypatch.setattr(core.episode, "simulate", simulate)
     code, info, err = run(cli, capfd, *[str(a).replace("{tmp}", str(tmp_path)) for a in argv])
     assert code == 2, err
     lines = [line for line in err.splitlines() if line.strip()]
@@ -175,3 +179,21 @@ def test_read_only_output_folder(cli, capfd, tmp_path):
     finally:
         out.chmod(0o755)
     assert code == 2 and "cannot write" in err and not os.listdir(out)
+
+
+AIM = {"release": [0.0, -6.0, 1.6], "arrival": [-0.35, 0.0, 1.25], "flight_time": 1.0}
+
+
+@pytest.mark.parametrize("bad, words", [
+    ({"seed": -5}, "seed -5"),
+    ({"seed": "abc"}, "seed 'abc'"),
+    ({"ball": [1, 2]}, "ball"),
+    ({"strategy": "feet"}, "strategy 'feet'"),
+])
+def test_throws_file_errors_name_the_throw(cli, no_simulation, capfd, tmp_path, bad, words):
+    path = tmp_path / "throws.json"
+    path.write_text(json.dumps([AIM, dict(AIM, name="second", **bad)]))
+    code, info, err = run(cli, capfd, "batch", "--throws", path, "--out", tmp_path / "B")
+    assert code == 2, err
+    assert err.strip().startswith("error: throw 1 ('second'): ") and words in err, err
+    assert "Traceback" not in err and not (tmp_path / "B").exists()
