@@ -21,6 +21,7 @@ import bpy
 import numpy as np
 from mathutils import Matrix, Vector
 
+from .keys import catch_frame_index
 from .scene_setup import fill_mesh, material
 
 ENGINES = {"WORKBENCH": "BLENDER_WORKBENCH", "EEVEE": None, "CYCLES": "CYCLES"}
@@ -214,7 +215,6 @@ def setup_stage(scene, armature, result, *, engine: str = "WORKBENCH", resolutio
     rot = np.array(armature.matrix_world.to_3x3().normalized(), dtype=float)
     frame_camera(camera, framing_points(armature, result, frames, span), width / height, rotation=rot)
     if trail:
-        from .keys import catch_frame_index
         ball_trail(scene, armature, result, end_frame=catch_frame_index(result))
 
 
