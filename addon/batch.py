@@ -27,6 +27,7 @@ from .workers import simulate_all, start_pool
 
 
 def _error_line(e: Exception) -> str:
+    """The one-line message of a failed take."""
     return f"{type(e).__name__}: {e}".splitlines()[0]
 
 

@@ -112,6 +112,7 @@ class Layout:
         self.staged(self.takes).mkdir(parents=True, exist_ok=True)
 
     def remove_staging(self) -> None:
+        """Delete the staging folder and whatever is left in it."""
         shutil.rmtree(self.staging, ignore_errors=True)
 
 

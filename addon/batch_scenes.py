@@ -56,6 +56,7 @@ class CatcherTemplate:
                                           settings.target)
 
     def remove(self) -> None:
+        """Delete the template's folder."""
         shutil.rmtree(self.folder, ignore_errors=True)
 
 

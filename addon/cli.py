@@ -44,6 +44,7 @@ class Terminated(KeyboardInterrupt):
 
 
 def _terminate(signum, frame):
+    """SIGTERM handler: raise ``Terminated``."""
     raise Terminated()
 
 
@@ -87,6 +88,7 @@ def _stdout_to_stderr():
 # ---- the parser -----------------------------------------------------------------------------------
 
 def parser() -> argparse.ArgumentParser:
+    """The parser of every command (the ones handed on to other parsers take their arguments raw)."""
     p = ArgumentParser(prog="catch_motion", description="Catch Motion on the command line "
                 "(blender -b -c catch_motion <command> ...)")
     sub = p.add_subparsers(dest="command", parser_class=ArgumentParser, metavar="command")

@@ -42,6 +42,7 @@ def time_generate(repeat: int = 3) -> dict:
 
 
 def _cpu_seconds() -> float:
+    """CPU seconds used so far by this process and its finished children."""
     import resource
     own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
@@ -91,6 +92,7 @@ def bench_batch(count: int, jobs_list=(1, 2), fps: int = 30) -> dict:
 
 
 def cmd_bench(a) -> int:
+    """``bench``: ``time_generate`` and, unless --batch-count 0, ``bench_batch``."""
     out = time_generate(a.repeat)
     log(f"bench: generate {out['generate_seconds']:.3f} s for a {out['take_seconds']:.2f} s take")
     if a.batch_count:

@@ -31,6 +31,7 @@ def job_from_args(a, name: str) -> TakeJob:
 
 
 def batch_json(report: batch.BatchReport, opts: BatchOptions, command: str) -> dict:
+    """The JSON line of ``batch``: counts, seconds and takes per minute of ``report``."""
     n = len(report.takes)
     made = report.done - report.failed
     return {"command": command, "out": str(opts.out), "summary": str(report.summary_path) if opts.summary_name
@@ -47,6 +48,7 @@ def _refuse_overwrite(layout: Layout, name: str) -> None:
 
 
 def cmd_generate(a) -> int:
+    """``generate``: one take (a .blend and its JSON) into --out; exit 1 if it failed."""
     job = with_schedule([job_from_args(a, a.name)], a)[0]
     opts = BatchOptions(out=Path(a.out), fps=a.fps, render=render_opts(a), jobs=1, summary_name=None,
                         command="generate", flat=True)
@@ -63,6 +65,8 @@ def cmd_generate(a) -> int:
 
 
 def cmd_batch(a) -> int:
+    """``batch``: the takes of --count, --seeds or --throws into --out (``batch.run_batch``), or only
+    their list with --list; exit 1 if some failed."""
     sources = sum(x is not None for x in (a.count, a.seeds, a.throws))
     if sources != 1:
         raise UsageError("batch: give exactly one of --count N, --seeds FIRST:END or --throws FILE.json")
@@ -101,6 +105,7 @@ def cmd_batch(a) -> int:
 
 
 def cmd_sweep(a) -> int:
+    """``sweep``: the catchability map over a grid of arrival points, <name>.png and <name>.json."""
     from . import sweep
     xs = sweep.axis(a.sideways, "--sideways")
     zs = sweep.axis(a.height, "--height")
@@ -130,16 +135,19 @@ def cmd_sweep(a) -> int:
 
 
 def cmd_eval(argv) -> int:
+    """``eval``: ``python -m sim_core eval`` with these arguments."""
     from ..sim_core.__main__ import main as core_main
     return _delegate(core_main, ["eval", *argv])
 
 
 def cmd_train(argv) -> int:
+    """``train``: ``python -m sim_core train`` with these arguments."""
     from ..sim_core.__main__ import main as core_main
     return _delegate(core_main, ["train", *argv])
 
 
 def cmd_compare(argv) -> int:
+    """``compare``: a take against reference mocap (``mocap.cli.compare_main``)."""
     from .mocap.cli import compare_main
     return _delegate(compare_main, argv)
 

@@ -42,6 +42,7 @@ def strip_frames(result, n: int = 5) -> list[int]:
 
 
 def cmd_demo(a) -> int:
+    """``demo``: simulate the default throw, bake it, render the strip and save the file."""
     if not 2 <= a.frames <= 12:
         raise UsageError(f"demo: --frames {a.frames} must be 2-12 (4-6 reads best)")
     out = Path(a.out)

@@ -44,6 +44,7 @@ class WorkerPool:
             self.procs.append(p)
 
     def _read(self, w: int, p) -> None:
+        """Queue every JSON reply of worker ``w`` (a thread per worker), then None when it exits."""
         for line in p.stdout:
             try:
                 self.replies.put((w, json.loads(line)))

@@ -29,6 +29,7 @@ def _stop(signum, frame):
 
 
 def main(argv: list[str]) -> int:
+    """Start bpy with the add-on and run ``addon.cli.main(argv)``; returns the exit code."""
     tmp = tempfile.mkdtemp(prefix="catch_motion_cli_")
     signal.signal(signal.SIGTERM, _stop)
     try:
