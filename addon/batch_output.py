@@ -16,7 +16,8 @@ match this run's; ``--resume`` skips finished takes.
 Interrupted work leaves the folder consistent:
 
 - a take's files are written under temporary names in a private staging folder
-  (``.catch_motion_partial_<pid>``) and moved into place together by ``StagedTake.commit``, the take JSON
+  (``.catch_motion_partial_<host>_<pid>``, removed at the end, or by the next run if the process was
+  killed outright) and moved into place together by ``StagedTake.commit``, the take JSON
   last, so a take's files appear together or not at all and an interrupted take is never mistaken for a
   finished one;
 - a take of this run whose files on disk were made with other settings is removed before the work starts;
@@ -29,6 +30,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import socket
 from pathlib import Path
 
 from ..sim_core.cli_args import json_safe
@@ -65,6 +67,17 @@ def settings_of(job: TakeJob, opts: BatchOptions) -> dict:
             "render": opts.render.to_dict() if opts.render else None}
 
 
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True                    # it exists, under another user
+    return True
+
+
 class Layout:
     """Paths of one batch folder (see the module docstring)."""
 
@@ -72,7 +85,7 @@ class Layout:
         self.out = Path(out)
         self.takes = self.out if flat else self.out / "takes"
         self.blend_name = blend_name
-        self.staging = self.out / f"{STAGING_PREFIX}{os.getpid()}"
+        self.staging = self.out / f"{STAGING_PREFIX}{socket.gethostname()}_{os.getpid()}"
 
     def json(self, name):
         return self.takes / f"{name}.json"
@@ -108,7 +121,12 @@ class Layout:
         return self.out / os.path.relpath(path, self.staging)
 
     def open_staging(self) -> None:
-        """Create the staging folder (its takes/ part too, where workers write results)."""
+        """Create the staging folder (its takes/ part too, where workers write results), removing those
+        of runs on this machine whose process is gone (killed outright)."""
+        for folder in self.out.glob(f"{STAGING_PREFIX}{socket.gethostname()}_*"):
+            pid = folder.name.rsplit("_", 1)[-1]
+            if pid.isdigit() and not _running(int(pid)):
+                shutil.rmtree(folder, ignore_errors=True)
         self.staged(self.takes).mkdir(parents=True, exist_ok=True)
 
     def remove_staging(self) -> None:

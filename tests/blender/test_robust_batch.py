@@ -75,6 +75,19 @@ def test_interrupted_rerun_summary_describes_the_disk(cli, capfd, tmp_path, monk
     assert not [p for p in os.listdir(out) if p.startswith(".catch_motion_partial_")]
 
 
+def test_staging_of_a_killed_run_is_removed(cli, capfd, tmp_path):
+    import socket
+
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    killed = tmp_path / "B" / f".catch_motion_partial_{socket.gethostname()}_{gone.pid}"
+    (killed / "takes").mkdir(parents=True)
+    (killed / "takes" / "s7_i00000.blend").write_text("half written")
+    code, _, err = run(cli, capfd, "batch", "--count", 1, "--seed", 7, "--out", tmp_path / "B", "--fps", 8)
+    assert code == 0, err
+    assert not [p for p in os.listdir(tmp_path / "B") if p.startswith(".catch_motion_partial_")]
+
+
 def test_interrupted_same_rerun_keeps_the_finished_take(cli, capfd, tmp_path, monkeypatch):
     out = tmp_path / "B"
     args = ["batch", "--count", 2, "--seed", 7, "--out", out, "--fps", 8]
