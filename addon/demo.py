@@ -11,12 +11,13 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..sim_core.cli_args import UsageError
 from ..sim_core.result import PHASES
 from . import keys, render
 from .batch_jobs import TakeJob, job_config
 from .batch_output import check_files, check_writable
 from .batch_scenes import build_take, fresh_file, save_blend
-from .cli_common import DEFAULT_FLIGHT, UsageError, default_throw, emit, log, with_schedule
+from .cli_common import DEFAULT_FLIGHT, default_throw, emit, log, with_schedule
 
 
 STRIP_SPAN = 1.8   # m: the strip starts when the ball is this close (horizontally) to the pelvis
@@ -41,6 +42,7 @@ def strip_frames(result, n: int = 5) -> list[int]:
 
 
 def cmd_demo(a) -> int:
+    """``demo``: simulate the default throw, bake it, render the strip and save the file."""
     if not 2 <= a.frames <= 12:
         raise UsageError(f"demo: --frames {a.frames} must be 2-12 (4-6 reads best)")
     out = Path(a.out)
