@@ -107,7 +107,7 @@ def _bone_curves(channels) -> list:
 def bake_take(armature, result, *, scene=None, frame_start: int | None = None, name: str | None = None) -> Take:
     """Bake ``result`` onto ``armature`` as a new take; returns the Take.
 
-    armature: an armature with the BODY_NAMES bones (see ``scene_setup.check_armature``).
+    armature: an armature with the BODY_NAMES bones (see ``request.check_armature``).
     result: an EpisodeResult whose fps matches the scene's (one key per scene frame).
     frame_start: scene frame of result frame 0 (default: ``scene.frame_start``).
     name: take name (default: the next free ``Catch.NNN``).

@@ -19,9 +19,7 @@ import json
 import bpy
 from bpy.props import IntProperty
 
-from .bake import RESULT_PROPERTY
-
-TAKE_PROPERTY = "catch_motion_take"   # on a take's ball: the take's name
+from .keys import RESULT_PROPERTY, TAKE_PROPERTY
 
 
 def take_balls(armature) -> dict:

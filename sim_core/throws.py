@@ -12,10 +12,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .body import catcher_body
 from .config import is_number, shown
 from .model import BallSpec
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
 BODY_RADIUS = 0.35   # m: a release point closer than this to the catcher's vertical axis is inside the body
 BODY_HEIGHT = 1.9    # m
 MAX_SPEED = 40.0     # m/s: faster releases are refused as absurd
@@ -64,18 +64,18 @@ class ThrowSpec:
                              f"{MAX_FLIGHT:g} s")
         release = vector3(release, "release point")
         arrival = vector3(arrival, "arrival point")
-        velocity = (arrival - release - 0.5 * GRAVITY * flight_time**2) / flight_time
+        velocity = (arrival - release - 0.5 * catcher_body().gravity * flight_time**2) / flight_time
         return cls(tuple(release), tuple(velocity), ball)
 
     def position(self, t) -> np.ndarray:
         """Predicted ball centre at times ``t`` (scalar or (n,) s): (3,) or (n, 3) m."""
         t = np.asarray(t, dtype=float)[..., None]
-        return np.asarray(self.release) + np.asarray(self.velocity) * t + 0.5 * GRAVITY * t**2
+        return np.asarray(self.release) + np.asarray(self.velocity) * t + 0.5 * catcher_body().gravity * t**2
 
     def velocity_at(self, t) -> np.ndarray:
         """Predicted ball velocity at times ``t``: (3,) or (n, 3) m/s."""
         t = np.asarray(t, dtype=float)[..., None]
-        return np.asarray(self.velocity) + GRAVITY * t
+        return np.asarray(self.velocity) + catcher_body().gravity * t
 
     def time_at_plane(self, y: float = 0.0) -> float:
         """Time s at which the ball crosses the plane Y = y (the catcher's frontal plane for y=0); inf if never."""

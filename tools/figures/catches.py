@@ -1,4 +1,4 @@
-"""Make the catch strips of docs/results.md: a left-handed, a right-handed and a two-handed catch (thesis
+"""Make the catch strips of docs/method.md ("What it looks like"): a left-handed, a right-handed and a two-handed catch (thesis
 Figs. 6.3-6.5), each generated with the panel's "Generate Catch" operator on the bundled catcher and
 rendered as a strip of Workbench frames (bpy module).
 

@@ -125,7 +125,7 @@ def main(argv=None) -> int:
     ui = importlib.import_module(PKG + ".addon.retarget.ui")
     render = importlib.import_module(PKG + ".addon.render")
     episode = importlib.import_module(PKG + ".sim_core.episode")
-    scene_setup = importlib.import_module(PKG + ".addon.scene_setup")
+    request_builder = importlib.import_module(PKG + ".addon.request")
 
     rig = rigify_rig(bpy)
     mannequin(bpy, rig)
@@ -145,7 +145,7 @@ def main(argv=None) -> int:
     info = json.loads(rig.animation_data.action["catch_motion_result"])
 
     # The same simulation again (deterministic) for the stage's framing.
-    request = scene_setup.request_from_settings(context, rig, frame=frame)
+    request = request_builder.request_from_settings(context, rig, frame=frame)
     result = episode.simulate(request.throw, request.config, seed=request.seed)
     scale = info["retarget"]["root_scale"]
     framer = bpy.data.objects.new("Catch Frame (scaled)", None)

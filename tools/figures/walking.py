@@ -1,4 +1,4 @@
-"""Make the figures of docs/results.md's walking section: a forward walk, a sidestep and a turn on the
+"""Make the walking strips of docs/method.md ("What it looks like"): a forward walk, a sidestep and a turn on the
 spot, each baked with the panel's "Walk to Target" operator on the bundled catcher and rendered as a strip
 of Workbench frames (bpy module).
 
