@@ -1,4 +1,4 @@
-"""``python -m sim_core catch | eval | train | stand | walk | bench ... [--json]``.
+"""``python -m sim_core catch | eval | train | policy | stand | walk | bench ... [--json]``.
 
 Each command prints one JSON object on one line as the last line of stdout (progress goes to stderr).
 Exit codes: 0 success, 1 the command ran but its result is a failure (for example a simulation that
@@ -21,7 +21,8 @@ from .config import CatchConfig
 from .episode import Episode, simulate, standing_state
 from .evaluate import evaluate, print_progress
 from .model import BallSpec, load_model
-from .policy import load_policy
+from .fingerprint import check as check_fingerprint, stale_message
+from .policy import DEFAULT_POLICY, load_policy
 from .throws import TIERS, ThrowSpec
 from .walking import LONGEST, evaluate_walks, push_survey, walk_to
 
@@ -122,6 +123,29 @@ def cmd_train(a) -> tuple[dict, int]:
         curve.write_text(json_line({"summary": result.summary, "history": result.history}) + "\n")
         log(f"wrote {curve}")
     return result.summary, 0
+
+
+# ---- policy ---------------------------------------------------------------------------------------
+
+def add_policy(sub) -> None:
+    """``policy``: the timing policy file's fingerprint against this checkout."""
+    p = sub.add_parser("policy", help="whether a timing policy was trained against this checkout")
+    p.add_argument("--check", action="store_true", help="exit 1 when the policy is stale")
+    p.add_argument("--policy", default="", help="policy file (default: the bundled rigs/policies/default.npz)")
+    p.set_defaults(run=cmd_policy)
+
+
+def cmd_policy(a) -> tuple[dict, int]:
+    """The policy's trained and current fingerprints and the inputs that changed; with --check, exit
+    code 1 (and a note saying how to retrain) when it is stale."""
+    policy = load_policy(a.policy)
+    path = a.policy or str(DEFAULT_POLICY)
+    report = check_fingerprint(policy.meta)
+    out = {"stale": report.pop("stale"), "policy": path, **report, "name": policy.name,
+           "validation": policy.meta.get("validation")}
+    if out["stale"]:
+        log(stale_message(out, path, bundled=not a.policy))
+    return out, 1 if a.check and out["stale"] else 0
 
 
 # ---- stand and walk -------------------------------------------------------------------------------
@@ -243,8 +267,8 @@ def cmd_bench(a) -> tuple[dict, int]:
 
 # ---- the command line -----------------------------------------------------------------------------
 
-COMMANDS = {"catch": add_catch, "eval": add_eval, "train": add_train, "stand": add_stand, "walk": add_walk,
-            "bench": add_bench}
+COMMANDS = {"catch": add_catch, "eval": add_eval, "train": add_train, "policy": add_policy, "stand": add_stand,
+            "walk": add_walk, "bench": add_bench}
 
 
 def parser() -> ArgumentParser:

@@ -43,6 +43,7 @@ FORMAT = "catch_motion.policy"
 FORMAT_VERSION = 1
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "rigs" / "policies" / "default.npz"
 DECISION_INTERVAL = 0.040            # s between decisions (5 controller ticks of 8 ms)
+STATE = ("d_ball", "t_ball", "d_hand", "d_com")   # the learning state (m, s, m, m), in this order
 DECIDING = ("ready", "reaching")      # phases in which the policy chooses stay / move on
 GREEDY = ("quantile", "argmax")      # deterministic decision rules (see PolicySchedule)
 

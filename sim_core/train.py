@@ -40,6 +40,7 @@ from . import __version__
 from .config import CatchConfig
 from .episode import Episode
 from .evaluate import progress_bar
+from .fingerprint import fingerprint
 from .planner import plan
 from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
 from .throws import TIERS, episode_seed, suite_throw
@@ -318,7 +319,8 @@ class Trainer:
                 "throws": f"standard suite, suite seed {self.seed}, the first {self.done} throws the planner "
                           "does not decline",
                 "decision_interval": DECISION_INTERVAL, "deciding_phases": list(DECIDING),
-                "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
+                "sim_core": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+                "fingerprint": fingerprint()}
         calibration = self.calibration_table()
         if calibration:
             meta["calibration"] = {"throws": f"the next {len(self.calibration) // len(o.quantiles)} throws "

@@ -5,6 +5,12 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,11 +18,13 @@ import pytest
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
+from sim_core.fingerprint import GAINS, MJCF, check, fingerprint
 from sim_core.policy import (ARRAY_NAMES, DECIDING, DECISION_INTERVAL, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
                              PolicySchedule, feature_layout, features, load_policy)
 from sim_core.throws import ThrowSpec, episode_seed, suite_throw
 from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
 
+ROOT = Path(__file__).resolve().parents[1]
 THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
 QUICK = TrainOptions(chart_every=1000, critic_warmup=1)   # the actor learns from the 2nd episode on
 
@@ -187,3 +195,63 @@ def test_train_and_eval_commands(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "broken.npz" in json.loads(captured.out.strip().splitlines()[-1])["error"]
     assert main(["catch", "--suite-seed", "3", "--schedule", "policy", "--policy", str(bad)]) == 2
+
+
+def checkout_copy(tmp_path) -> Path:
+    """A copy of the checkout's sim_core and rigs in ``tmp_path``, its default policy a fresh one that
+    records this checkout's fingerprint."""
+    for part in ("sim_core", "rigs"):
+        shutil.copytree(ROOT / part, tmp_path / part, ignore=shutil.ignore_patterns("__pycache__"))
+    fresh = Policy.untrained()
+    fresh.meta = {"fingerprint": fingerprint()}
+    fresh.save(tmp_path / "rigs/policies/default.npz")
+    return tmp_path
+
+
+def policy_check(root: Path) -> tuple[int, dict, str]:
+    """``python -m sim_core policy --check --json`` run in the checkout ``root``: (exit code, JSON, stderr)."""
+    p = subprocess.run([sys.executable, "-m", "sim_core", "policy", "--check", "--json"], cwd=root,
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(root)})
+    return p.returncode, json.loads(p.stdout.strip().splitlines()[-1]), p.stderr
+
+
+def test_one_changed_gain_makes_the_policy_stale(tmp_path):
+    root = checkout_copy(tmp_path)
+    code, out, _ = policy_check(root)
+    assert (code, out["stale"], out["changed"]) == (0, False, [])
+    gains = root / GAINS
+    text, n = re.subn(r"\nreach_at = [0-9.]+", "\nreach_at = 0.7", gains.read_text())    # one gain changed
+    assert n == 1
+    gains.write_text(text)
+    code, out, err = policy_check(root)
+    assert (code, out["stale"], out["changed"]) == (1, True, [GAINS])
+    assert out["trained_fingerprint"] != out["current_fingerprint"]
+    assert GAINS in err and "make policy" in err
+    assert check({"fingerprint": fingerprint(root)}, root)["stale"] is False
+
+
+def test_comments_and_layout_do_not_change_the_fingerprint(tmp_path):
+    root = checkout_copy(tmp_path)
+    for name in (GAINS, MJCF):
+        path = root / name
+        comment = "# a comment\n" if name.endswith(".toml") else "<!-- a comment -->\n"
+        path.write_text(comment + path.read_text().replace("\n", "\n\n"))
+    assert fingerprint(root) == fingerprint()
+
+
+def test_a_policy_without_fingerprint_is_stale_with_every_input_changed():
+    report = check({})
+    assert report["stale"] and report["trained_fingerprint"] is None
+    assert report["changed"] == list(fingerprint()["inputs"])
+
+
+def test_policy_command_checks_another_file(tmp_path, capsys):
+    path = Policy.untrained().save(tmp_path / "old.npz")              # no fingerprint: stale
+    assert main(["policy", "--check", "--policy", str(path)]) == 1
+    captured = capsys.readouterr()
+    out = json.loads(captured.out.strip().splitlines()[-1])
+    assert out["stale"] and out["policy"] == str(path) and out["trained_fingerprint"] is None
+    assert f"python -m sim_core train --out {path}" in captured.err
+    assert main(["policy", "--policy", str(path)]) == 0                 # without --check: a report only
+    capsys.readouterr()
+    assert main(["policy", "--check", "--policy", str(tmp_path / "none.npz")]) == 2
