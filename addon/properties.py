@@ -1,7 +1,7 @@
 """Scene settings ``scene.catch_motion``: the throw, the catch options and what the panel reports.
 
 Values are read into frozen sim_core dataclasses (``ThrowSpec``, ``CatchConfig``) by
-``scene_setup.request_from_settings``; checks happen there, not through property limits, so a bad value
+``request.request_from_settings``; checks happen there, not through property limits, so a bad value
 gets a message that says what is wrong instead of being silently clamped.
 """
 
@@ -48,6 +48,8 @@ class CatchSettings(bpy.types.PropertyGroup):
 
     # What the panel shows (written by the operators).
     plan_text: StringProperty(name="Plan", default="", description="Result of the last preview")
-    plan_strategy: StringProperty(name="Planned Hands", default="")
-    plan_time: FloatProperty(name="Time to Interception", default=0.0, unit='TIME_ABSOLUTE')
+    plan_strategy: StringProperty(name="Planned Hands", default="",
+                                  description="Hand(s) the last preview plans to catch with")
+    plan_time: FloatProperty(name="Time to Interception", default=0.0, unit='TIME_ABSOLUTE',
+                             description="Seconds from release until the planned interception (last preview)")
     last_result: StringProperty(name="Last Take", default="", description="Outcome of the last take")

@@ -22,9 +22,6 @@ import numpy as np
 
 from .model import Layout
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
-
-
 _I1, _I2 = [1, 2, 0], [2, 0, 1]
 
 
@@ -34,6 +31,13 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if b.ndim == 1:
         return a[:, _I1] * b[_I2] - a[:, _I2] * b[_I1]
     return a[:, _I1] * b[:, _I2] - a[:, _I2] * b[:, _I1]
+
+
+def hinge_mask(layout: Layout, hinges) -> np.ndarray:
+    """(29,) 1.0 on ``hinges`` (positions in the 29-hinge order), 0.0 elsewhere."""
+    m = np.zeros(len(layout.hinges))
+    m[hinges] = 1.0
+    return m
 
 
 def cross3(a, b) -> np.ndarray:
@@ -55,6 +59,7 @@ class Kinematics:
         self.model, self.layout = model, layout
         self.sub_mass = model.body_subtreemass[layout.jnt_body].copy()
         self.sub_share = self.sub_mass / layout.mass
+        self.gravity = model.opt.gravity.copy()          # (3,) m/s^2
         # Flat indices that gather, from an (n, 3) array of MuJoCo's, rows of the hinges as the columns
         # of a (6, 29) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
         # and by two, so a cross product is two products and a difference of contiguous rows.
@@ -85,7 +90,7 @@ class Kinematics:
         """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
         [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
         numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
-        round as before."""
+        round the same way."""
         rel, axis = points6 - self._anchor6, self._axis6
         lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
         return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
@@ -106,7 +111,7 @@ def rows6(ids: np.ndarray) -> np.ndarray:
 def anti_gravity(kin: Kinematics) -> np.ndarray:
     """Torques that cancel gravity on every segment, each hinge holding the subtree it carries (thesis 3.2.3):
     tau_j = -w_j . ((c_s - a_j) x m_s g)."""
-    return -kin.sub_mass * (kin.lever_sub @ GRAVITY)
+    return -kin.sub_mass * (kin.lever_sub @ kin.gravity)
 
 
 def com_force(kin: Kinematics, force: np.ndarray, hinges: np.ndarray) -> np.ndarray:

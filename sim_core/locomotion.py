@@ -18,11 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .body import BodyFacts, catcher_body
 from .model import SIDES
-
-G = 9.81
-THIGH = SHIN = 0.43        # m, segment lengths (rigs/catcher/catcher.xml)
-ANKLE_HEIGHT = 0.07        # m, ankle above the sole
 
 
 @dataclass(frozen=True)
@@ -54,7 +51,13 @@ class Gait:
     slow, then turns on the spot),
     turn_walk (the share of the walking velocity toward the target kept while turning there),
     rest_com_kp N/m and rest_com_kd N s/m (the COM gains of double stance during a walk, which bring the
-    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]).
+    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]),
+    turn_deadband_deg (a heading error up to this is corrected standing, without stepping),
+    swing_turn_limit rad (the most the swing hip turns the foot toward the heading in one step),
+    vertical_damping (the stance COM's vertical damping as a share of com_kd),
+    max_forward, max_back and max_aside m (the farthest a swing foot lands ahead of, behind and beside the
+    COM), lead_aside m/s (a walk from double stance steps first with the left leg when the velocity it
+    goes at has more than this toward the left, else with the right).
     """
 
     step_time: float = 0.4
@@ -85,6 +88,13 @@ class Gait:
     own_side: float = 0.08
     foot_gap: float = 0.0
     first_step: float = 1.0
+    turn_deadband_deg: float = 8.0
+    swing_turn_limit: float = 0.6
+    vertical_damping: float = 0.2
+    max_forward: float = 0.55
+    max_back: float = 0.45
+    max_aside: float = 0.5
+    lead_aside: float = 0.05
 
 
 def heading_frame(yaw: float) -> np.ndarray:
@@ -94,10 +104,10 @@ def heading_frame(yaw: float) -> np.ndarray:
     return np.array([[s, c], [-c, s]])
 
 
-def inverted_pendulum_step(v: float, h: float) -> float:
+def inverted_pendulum_step(v: float, h: float, g: float) -> float:
     """Eq. 3.5: displacement m of the foot from the COM that brings a COM moving at ``v`` m/s at height
-    ``h`` m to rest over the foot."""
-    return v * math.sqrt(h / G + v * v / (4 * G * G))
+    ``h`` m to rest over the foot, under gravity ``g`` m/s^2."""
+    return v * math.sqrt(h / g + v * v / (4 * g * g))
 
 
 def _catmull_rom_1d(p0: float, p1: float, p2: float, s: float) -> float:
@@ -118,15 +128,16 @@ def catmull_rom(p0, p1, p2, s: float) -> np.ndarray:
                                                                          for p in (p0, p1, p2)))])
 
 
-def leg_ik(d: np.ndarray) -> tuple[float, float, float]:
+def leg_ik(d: np.ndarray, thigh: float, shin: float) -> tuple[float, float, float]:
     """Hip x, hip y and knee angles (rad) that put the ankle at ``d`` (3,) m from the hip, in the pelvis
-    frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive)."""
+    frame, for the hinge order hip_x, hip_y, knee_x of the model (knee flexion positive), with segments
+    ``thigh`` and ``shin`` m long."""
     d = np.asarray(d, float)
     length = math.sqrt(d @ d)
-    n = min(max(length, 0.25), THIGH + SHIN - 1e-3)
-    cos_knee = (THIGH**2 + SHIN**2 - n * n) / (2 * THIGH * SHIN)
+    n = min(max(length, 0.25), thigh + shin - 1e-3)
+    cos_knee = (thigh**2 + shin**2 - n * n) / (2 * thigh * shin)
     knee = math.pi - math.acos(max(-1.0, min(1.0, cos_knee)))
-    v_y, v_z = SHIN * math.sin(knee), -(THIGH + SHIN * math.cos(knee))
+    v_y, v_z = shin * math.sin(knee), -(thigh + shin * math.cos(knee))
     scale = n / max(length, 1e-9)
     dx, dy, dz = (v * scale for v in d.tolist())
     hip_y = math.asin(max(-1.0, min(1.0, dx / v_z)))
@@ -141,11 +152,13 @@ class Stepper:
 
     ``state`` is "double", "L" (left stance, right leg swinging) or "R"; ``phi`` in [0, 1) the part of
     the current step done. ``update(t, ...)`` advances it; ``legs(...)`` returns the legs' PD targets and
-    feed-forward torques during single stance.
+    feed-forward torques during single stance. ``body``: the BodyFacts of the model (its gravity and
+    ankle height).
     """
 
-    def __init__(self, layout, gait: Gait):
+    def __init__(self, layout, gait: Gait, body: BodyFacts | None = None):
         self.layout, self.gait = layout, gait
+        self.body = body or catcher_body()
         self.state = "double"
         self.t0 = 0.0
         self.duration = gait.step_time   # s, of the step under way
@@ -195,10 +208,10 @@ class Stepper:
         v_fwd, v_left = sin * vx + (-cos) * vy, cos * vx + sin * vy          # m/s in the heading frame
         vd_fwd, vd_left = sin * vdx + (-cos) * vdy, cos * vdx + sin * vdy
         h = max(cz, 0.5)
-        forward = inverted_pendulum_step(v_fwd, h) + g.feedback_forward * (v_fwd - vd_fwd)
-        left = inverted_pendulum_step(v_left, h) + g.feedback_lateral * (v_left - vd_left)
+        forward = inverted_pendulum_step(v_fwd, h, self.body.g) + g.feedback_forward * (v_fwd - vd_fwd)
+        left = inverted_pendulum_step(v_left, h, self.body.g) + g.feedback_lateral * (v_left - vd_left)
         left += (0.5 if swing == "L" else -0.5) * g.stance_width
-        forward, left = min(max(forward, -0.45), 0.55), min(max(left, -0.5), 0.5)
+        forward, left = min(max(forward, -g.max_back), g.max_forward), min(max(left, -g.max_aside), g.max_aside)
         left = max(left, g.own_side) if swing == "L" else min(left, -g.own_side)
         if stance_foot is not None and g.foot_gap > 0:     # the feet stay apart: legs do not pass each other
             fx, fy = float(stance_foot[0]) - cx, float(stance_foot[1]) - cy
@@ -218,4 +231,4 @@ class Stepper:
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
         s_z = min(max(self.phi + self.gait.lift_lead * self.gait.swing_lead, 0.0), 1.0)
         z = _catmull_rom_1d(0.0, self.gait.step_height, z2, s_z)
-        return x, y, max(z, 0.0) + ANKLE_HEIGHT
+        return x, y, max(z, 0.0) + self.body.ankle_height
