@@ -11,7 +11,7 @@ PY42   := $(VENV42)/bin/python
 PY53   := $(VENV53)/bin/python
 ARGS   ?=
 
-.PHONY: setup setup-42 setup-53 setup-docs demo test test-core test-blender test-blender-42 test-blender-53 bench extension blender results figures clean
+.PHONY: setup setup-42 setup-53 setup-docs demo test test-core test-blender test-blender-42 test-blender-53 bench policy extension blender results figures clean
 
 setup: $(VENV)/.installed
 $(VENV)/.installed: requirements/bpy50.txt
@@ -60,6 +60,11 @@ test-blender-53: setup-53
 bench: setup
 	$(PY) -m sim_core bench --json
 	$(PY) tools/blender_cli.py bench --json
+
+# The bundled timing policy, retrained bit for bit from its inputs (python -m sim_core policy --check says
+# when they changed); the same bytes with any number of workers.
+policy: setup
+	$(PY) -m sim_core train --episodes 600 --seed 1 --jobs 2 --out rigs/policies/default.npz
 
 # One zip per platform in dist/ (catch_motion-0.1.0-linux_x64.zip, ...), built with Blender's own
 # blender_ext.py from the bpy package; the pinned mujoco_core wheels are fetched into wheels/ first.

@@ -26,9 +26,9 @@ class CatchConfig:
     """How to simulate a catch.
 
     fps: output frame rate of the result (frames/s), 1-240. strategy: "auto" lets the planner choose,
-    or force "left", "right" or "both". schedule: "policy" (the learned timing policy, the default: on
-    held-out throws it catches about as many as the fixed schedule and falls least, docs/policy.md) or
-    "fixed" (the documented thresholds of gains.toml, the baseline).
+    or force "left", "right" or "both". schedule: "fixed" (the documented thresholds of gains.toml, the
+    default) or "policy" (the learned timing policy: on held-out throws it does not catch as many as the
+    fixed schedule, so it is not the default; docs/policy.md).
     policy: path of a policy .npz for schedule "policy" ("" = the bundled default).
     f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), in (0, 1000].
     hold: s, how long the episode runs after the catch (at least 0.5 s, the design's caught rule).
@@ -37,7 +37,7 @@ class CatchConfig:
 
     fps: float = 30.0
     strategy: str = "auto"
-    schedule: str = "policy"
+    schedule: str = "fixed"
     policy: str = ""
     f_max: float = 8.0
     hold: float = 1.0

@@ -27,6 +27,13 @@ from .simulation import CONTROL_EVERY, NEVER, Simulation, park_ball, standing_st
 from .skills import Command, HandTarget, load_gains
 from .throws import ThrowSpec
 
+# The version of the episode and controller code (this file and sim_core's planner, skills, balance,
+# stepping, reaching, feet, locomotion, controllers, grasp, reward and simulation modules): whoever changes
+# how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
+# (make policy) and commits both; a change that keeps every result bit for bit keeps it. The policy's
+# fingerprint holds it.
+EPISODE_VERSION = 1
+
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
 TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s

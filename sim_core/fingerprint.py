@@ -13,7 +13,7 @@ The inputs, each named by the file that holds it:
   episode seeds (a change to its sampler or its constants changes them);
 - ``sim_core/policy.py``: the learning state, the feature layout, the deciding phases and the decision
   interval;
-- ``sim_core/fingerprint.py``: ``EPISODE_VERSION``, the version of the episode and controller code.
+- ``sim_core/episode.py``: ``EPISODE_VERSION``, the version of the episode and controller code.
 
 The files are read from ``root`` (a checkout, by default this one); the code inputs come from the
 imported ``sim_core``.
@@ -27,19 +27,15 @@ import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from .episode import EPISODE_VERSION
 from .policy import DECIDING, DECISION_INTERVAL, STATE, feature_layout
 from .throws import TIERS, episode_seed, suite_throw
 
 ROOT = Path(__file__).resolve().parent.parent
 MJCF, GAINS, JOINTS = "rigs/catcher/catcher.xml", "rigs/catcher/gains.toml", "rigs/catcher/joints.toml"
-SUITE, FEATURES, EPISODE = "sim_core/throws.py", "sim_core/policy.py", "sim_core/fingerprint.py"
+SUITE, FEATURES, EPISODE = "sim_core/throws.py", "sim_core/policy.py", "sim_core/episode.py"
 SUITE_SAMPLES = 30        # throws of the suite that stand for its definition (10 per tier)
 RETRAIN = "make policy"   # the command that retrains the bundled policy
-
-# The version of the episode and controller code (sim_core/episode.py, skills.py, planner.py,
-# controllers.py, locomotion.py, simulation.py). Whoever changes how the body moves or how a catch is
-# decided adds 1 here, then retrains the bundled policy (make policy) and commits both.
-EPISODE_VERSION = 1
 
 
 def digest(data) -> str:

@@ -2,26 +2,32 @@
 
 State (thesis 5.3.1), all floats: ``d_ball`` m from the ball to the interception point, ``t_ball`` s the ball
 still needs to get there, ``d_hand`` m from the catching palm(s) to their interception targets (mean),
-``d_com`` m (horizontal) from the COM to the interception COM. Actions (5.3.2): stay or move on, taken
+``d_com`` m (horizontal) from the COM to the interception COM; and one the thesis's standing character did
+not need: ``travel`` m, d_com at the episode's first decision, the way the plan asks the body to go (about
+0 for a catch from the spot, 0.1-0.2 m for a lunge step, 0.4 m and more for a walk), which the arms wait
+for. Actions (5.3.2): stay or move on, taken
 every ``DECISION_INTERVAL`` = 40 ms (every 5th controller tick of 8 ms) while the phase is ready or
 reaching; adapting is left only by contact (the catching phase is not chosen).
 
-Function approximation: normalised Gaussian radial-basis features ``features(state)`` (F,) =
-  [1 (bias), a 2-D grid over (t_ball, d_hand) (8 x 5), a 1-D grid over d_ball (5), a 1-D grid over d_com (5)]
-The pair (t_ball, d_hand) carries the timing decision (is there still time for the hand to get there?), so
-it gets the joint grid; d_ball and d_com enter additively. That keeps F = 51 per phase, few enough to
-learn from 600 episodes; d_com's grid spans 0-2 m so nothing changes when the catcher walks.
+Actor: a linear preference per deciding phase over the state itself, ``h = actor[phase] . x`` with
+``x = actor_features(state)`` (A,) = [1, t_ball s, d_hand m, d_com m, d_ball / 8 m]: h = 0 is a switching
+plane in the state, a threshold on t_ball that moves with the distances the hand, the body and the ball
+still have to go. Move on with probability sigmoid(h) (the two-action softmax with the stay preference
+fixed at 0). ``Policy.from_schedule`` writes the fixed schedule in this form (h = k (threshold - t_ball)).
+Deterministic use (evaluation, the planner): move on at the decision where the stochastic policy would have
+moved on, since the phase began, with probability at least ``quantile`` (stored in the file; 0.5 = its
+median switching time); or plain argmax (h > 0).
 
-Actor: a linear preference per deciding phase, ``h = actor[phase] . phi``; move on with probability
-sigmoid(h) (the two-action softmax with the stay preference fixed at 0). Deterministic use (evaluation,
-the planner): move on at the decision where the stochastic policy would have moved on, since the phase
-began, with probability at least ``quantile`` (stored in the file; 0.5 = its median switching time); or
-plain argmax (h > 0). Critic: ``V = critic[phase] . phi``. The learning itself is in ``train.py``.
+Critic: ``V = critic[phase] . phi`` over normalised Gaussian radial-basis features ``features(state)`` (F,)
+= [1 (bias), a 2-D grid over (t_ball, d_hand) (8 x 5), 1-D grids over d_ball, d_com and travel (5 each)]:
+the value of a state is far from linear (a late switch ends at -20000), so the critic gets the grids;
+F = 56 per phase. Without travel the critic mixes walking catches (most arrive late, at a high reward)
+with catches from the spot (most arrive early), and the actor learns to wait longer in the walks. The learning itself is in ``train.py``.
 
 Policy file (``.npz`` without pickle, written with fixed zip timestamps so the same weights give the same
 bytes): arrays ``format`` (str, "catch_motion.policy"), ``version`` (int, FORMAT_VERSION), ``features``
-(K,) the feature layout, ``rule`` (2,) [decision interval s, quantile], ``actor`` and ``critic`` (2, F) float64, ``meta`` (str, a JSON object: how it
-was trained). ``Policy.load`` checks all of that and raises ValueError naming the file; there is no
+(K,) the feature layout, ``rule`` (2,) [decision interval s, quantile], ``actor`` (2, A) and ``critic``
+(2, F) float64, ``meta`` (str, a JSON object: how it was trained, its fingerprint and validation table). ``Policy.load`` checks all of that and raises ValueError naming the file; there is no
 fallback to another policy.
 """
 
@@ -40,10 +46,10 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "catch_motion.policy"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 DEFAULT_POLICY = Path(__file__).resolve().parent.parent / "rigs" / "policies" / "default.npz"
 DECISION_INTERVAL = 0.040            # s between decisions (5 controller ticks of 8 ms)
-STATE = ("d_ball", "t_ball", "d_hand", "d_com")   # the learning state (m, s, m, m), in this order
+STATE = ("d_ball", "t_ball", "d_hand", "d_com", "travel")   # the learning state (m, s, m, m, m), in this order
 DECIDING = ("ready", "reaching")      # phases in which the policy chooses stay / move on
 GREEDY = ("quantile", "argmax")      # deterministic decision rules (see PolicySchedule)
 
@@ -51,15 +57,19 @@ T_CENTRES = np.linspace(0.0, 1.4, 8)      # s, t_ball
 HAND_CENTRES = np.linspace(0.0, 0.6, 5)   # m, d_hand
 BALL_CENTRES = np.linspace(0.0, 8.0, 5)   # m, d_ball
 COM_CENTRES = np.linspace(0.0, 2.0, 5)    # m, d_com
-N_FEATURES = 1 + T_CENTRES.size * HAND_CENTRES.size + BALL_CENTRES.size + COM_CENTRES.size
+TRAVEL_CENTRES = np.linspace(0.0, 1.6, 5)  # m, travel
+N_FEATURES = 1 + T_CENTRES.size * HAND_CENTRES.size + BALL_CENTRES.size + COM_CENTRES.size + TRAVEL_CENTRES.size
+ACTOR_SCALES = np.array([1.0, 1.0, 1.0, 8.0, 0.5])   # the actor's units of t_ball (s), d_hand, d_com, d_ball,
+                                                     # travel (m)
+N_ACTOR = 1 + ACTOR_SCALES.size
 ARRAY_NAMES = ("format", "version", "features", "rule", "actor", "critic", "meta")
 
 
 def feature_layout() -> np.ndarray:
-    """The feature definition as one float array (K,): the four centre grids with their sizes in front.
-    Stored in every policy file; a file made for another layout is refused."""
-    grids = (T_CENTRES, HAND_CENTRES, BALL_CENTRES, COM_CENTRES)
-    return np.concatenate([[float(g.size) for g in grids], *grids])
+    """The feature definition as one float array (K,): the critic's four centre grids with their sizes in
+    front, then the actor's scales. Stored in every policy file; a file made for another layout is refused."""
+    grids = (T_CENTRES, HAND_CENTRES, BALL_CENTRES, COM_CENTRES, TRAVEL_CENTRES)
+    return np.concatenate([[float(g.size) for g in grids], *grids, ACTOR_SCALES])
 
 
 def _rbf(x: float, centres: np.ndarray) -> np.ndarray:
@@ -70,12 +80,19 @@ def _rbf(x: float, centres: np.ndarray) -> np.ndarray:
 
 
 def features(state) -> np.ndarray:
-    """Features phi (N_FEATURES,) of ``state`` = (d_ball m, t_ball s, d_hand m, d_com m)."""
-    d_ball, t_ball, d_hand, d_com = (float(v) for v in state)
+    """The critic's features phi (N_FEATURES,) of ``state`` = (d_ball m, t_ball s, d_hand m, d_com m, travel m)."""
+    d_ball, t_ball, d_hand, d_com, travel = (float(v) for v in state)
     grid = np.outer(_rbf(t_ball, T_CENTRES), _rbf(d_hand, HAND_CENTRES)).ravel()
     grid /= grid.sum()
-    ball, com = _rbf(d_ball, BALL_CENTRES), _rbf(d_com, COM_CENTRES)
-    return np.concatenate([[1.0], grid, ball / ball.sum(), com / com.sum()])
+    bumps = [_rbf(x, c) for x, c in ((d_ball, BALL_CENTRES), (d_com, COM_CENTRES), (travel, TRAVEL_CENTRES))]
+    return np.concatenate([[1.0], grid, *(b / b.sum() for b in bumps)])
+
+
+def actor_features(state) -> np.ndarray:
+    """The actor's features x (N_ACTOR,) of ``state`` = (d_ball m, t_ball s, d_hand m, d_com m, travel m):
+    [1, t_ball, d_hand, d_com, d_ball / 8, travel], each divided by its ACTOR_SCALES unit."""
+    d_ball, t_ball, d_hand, d_com, travel = (float(v) for v in state)
+    return np.concatenate([[1.0], np.array([t_ball, d_hand, d_com, d_ball, travel]) / ACTOR_SCALES])
 
 
 def sigmoid(h: float) -> float:
@@ -88,7 +105,8 @@ def sigmoid(h: float) -> float:
 
 @dataclass
 class Policy:
-    """Weights of the timing policy. actor, critic: (len(DECIDING), N_FEATURES) float64; meta: a JSON-ready
+    """Weights of the timing policy. actor: (len(DECIDING), N_ACTOR), critic: (len(DECIDING), N_FEATURES)
+    float64; meta: a JSON-ready
     dict describing how it was made; name: provenance string used in results; quantile: the deterministic
     rule moves on once the stochastic policy would have with this probability (see PolicySchedule)."""
 
@@ -102,13 +120,23 @@ class Policy:
     def untrained(cls, bias: float = 0.0) -> "Policy":
         """Zero weights except the actor's bias ``bias`` (preference for moving on before any learning).
         Greedy, an untrained policy (bias <= 0) never moves on: it stays in the ready phase."""
-        actor = np.zeros((len(DECIDING), N_FEATURES))
+        actor = np.zeros((len(DECIDING), N_ACTOR))
         actor[:, 0] = bias
         return cls(actor, np.zeros((len(DECIDING), N_FEATURES)), {"untrained": True, "bias": bias})
 
-    def preference(self, phase: str, phi: np.ndarray) -> float:
-        """Actor preference h for moving on from ``phase`` at features ``phi`` (N_FEATURES,)."""
-        return float(self.actor[DECIDING.index(phase)] @ phi)
+    @classmethod
+    def from_schedule(cls, thresholds: dict, sharpness: float) -> "Policy":
+        """The fixed schedule as an untrained policy: h = sharpness (thresholds[phase] - t_ball), 1/s times
+        s, so it moves on around the phase's threshold (s of t_ball), within about 2 / sharpness s."""
+        actor = np.zeros((len(DECIDING), N_ACTOR))
+        for k, phase in enumerate(DECIDING):
+            actor[k, :2] = sharpness * thresholds[phase], -sharpness * ACTOR_SCALES[0]
+        meta = {"untrained": True, "thresholds": dict(thresholds), "sharpness": sharpness}
+        return cls(actor, np.zeros((len(DECIDING), N_FEATURES)), meta)
+
+    def preference(self, phase: str, x: np.ndarray) -> float:
+        """Actor preference h for moving on from ``phase`` at actor features ``x`` (N_ACTOR,)."""
+        return float(self.actor[DECIDING.index(phase)] @ x)
 
     def value(self, phase: str, phi: np.ndarray) -> float:
         """Critic value V (reward units of train.py) of ``phase`` at features ``phi``."""
@@ -209,8 +237,8 @@ def _check_arrays(path: Path, a: dict) -> None:
         bad(f"it decides every {rule[0]:g} s, this Catch Motion every {DECISION_INTERVAL:g} s; train it again")
     if not 0.0 < rule[1] < 1.0:
         bad(f"quantile {rule[1]:g} in array 'rule' must be between 0 and 1")
-    shape = (len(DECIDING), N_FEATURES)
-    for name in ("actor", "critic"):
+    for name, width in (("actor", N_ACTOR), ("critic", N_FEATURES)):
+        shape = (len(DECIDING), width)
         if a[name].dtype != np.float64:
             bad(f"array {name!r} has dtype {a[name].dtype}, expected float64")
         if a[name].shape != shape:
@@ -250,7 +278,7 @@ class PolicySchedule:
     over the phase's decisions has fallen to 1 - ``quantile`` (default: the policy's own), i.e. when the
     stochastic policy would have moved on with that probability; "argmax" moves on iff h > 0 (a policy
     that learned a moderate per-decision hazard may then never move on). ``record`` keeps every decision
-    in ``log`` as (t s, phase index, state (4,), moved) for the learner.
+    in ``log`` as (t s, phase index, state (5,), moved) for the learner.
     """
 
     full_state = True    # Episode passes d_ball and t as keywords to schedules that say so
@@ -270,13 +298,14 @@ class PolicySchedule:
         self._last_t = None
         self._phase = None
         self._stay_log = 0.0         # log P(still in this phase) under the stochastic policy
+        self._travel = None          # m, d_com at the episode's first decision
 
     def due(self, t: float) -> bool:
         """Whether a decision is due at time ``t`` s: the first call, then every DECISION_INTERVAL.
         Time going backwards means a new episode, and restarts the clock."""
         if self._last_t is None or t < self._last_t:
             self._next_t = t
-            self._phase = None
+            self._phase, self._travel = None, None
         self._last_t = t
         if t + 1e-9 < self._next_t:
             return False
@@ -294,8 +323,10 @@ class PolicySchedule:
             raise ValueError("PolicySchedule needs d_ball (the Episode passes it to schedules with full_state)")
         if t is not None and not self.due(t):
             return False
-        state = (float(d_ball), float(t_ball), float(d_hand), float(d_com))
-        h = self.policy.preference(phase, features(state))
+        if self._travel is None:
+            self._travel = float(d_com)
+        state = (float(d_ball), float(t_ball), float(d_hand), float(d_com), self._travel)
+        h = self.policy.preference(phase, actor_features(state))
         if phase != self._phase:
             self._phase, self._stay_log = phase, 0.0
         if self.rng is not None:

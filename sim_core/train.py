@@ -14,8 +14,9 @@ for the learner: a constant scale, which changes no preference between policies.
 Learning, for the decisions s_0 .. s_{K-1} of an episode (phase-specific weight rows):
   delta_k = r_{k+1} + gamma V(s_{k+1}) - V(s_k)                        (thesis Eq. 5.1; V(terminal) = 0)
   e_c <- gamma lambda e_c + phi(s_k);           critic += alpha_critic delta_k e_c
-  e_a <- gamma lambda e_a + (a_k - pi(s_k)) phi(s_k);  actor += alpha_actor delta_k e_a
-with r = 0 before the terminal reward unless shaping is switched on (``shaping="potential"``: the
+  e_a <- gamma lambda e_a + (a_k - pi(s_k)) x(s_k);    actor += alpha_actor delta_k e_a
+(phi: the critic's radial-basis features, x: the actor's features, ``policy.actor_features``), starting
+from the fixed schedule of gains.toml written as a policy (``TrainOptions.start``), with r = 0 before the terminal reward unless shaping is switched on (``shaping="potential"``: the
 potential-based term gamma Phi(s') - Phi(s) with Phi = -potential_scale d_hand, which leaves the best
 policy unchanged; off by default). The updates are applied after each episode has run, in episode order,
 to a copy of the weights that the next batch of ``batch`` (2) episodes starts from; the batches are the
@@ -23,7 +24,10 @@ same whether they run in 1 or 2 worker processes, so the same seed gives the sam
 
 After learning, the deterministic rule's quantile is calibrated: the learned weights run deterministically
 with each of ``TrainOptions.quantiles`` on the same further training throws (one per ``calibration_every``
-learning episodes), and the quantile with the best mean reward is written into the policy file.
+learning episodes), and the quantile with the best mean reward is written into the policy file. Last,
+the finished policy and the fixed schedule catch the same validation throws (another suite seed, whole
+episodes), and the table of both goes into the file's meta with the fingerprint of the training's inputs
+(``fingerprint.py``).
 """
 
 from __future__ import annotations
@@ -42,17 +46,20 @@ from .episode import Episode
 from .evaluate import progress_bar
 from .fingerprint import fingerprint
 from .planner import plan
-from .policy import DECIDING, DECISION_INTERVAL, Policy, PolicySchedule, features, sigmoid
+from .policy import DECIDING, DECISION_INTERVAL, N_FEATURES, STATE, Policy, PolicySchedule, actor_features, features, sigmoid
+from .skills import load_gains
 from .throws import TIERS, episode_seed, suite_throw
 
 SHAPINGS = ("none", "potential")
+STARTS = ("fixed", "bias")
 
 
 @dataclass(frozen=True)
 class TrainOptions:
     """Learning parameters. alpha_actor, alpha_critic: step sizes; gamma: discount per decision; lam:
-    eligibility-trace decay; reward_scale: multiplies the thesis rewards; init_bias: the actor's initial
-    move-on preference (sigmoid(-2) = 12 % per 40 ms decision); shaping: "none" | "potential";
+    eligibility-trace decay; reward_scale: multiplies the thesis rewards; start: the actor's starting
+    weights, "fixed" (the fixed schedule of gains.toml, ``Policy.from_schedule`` with ``sharpness`` 1/s) or
+    "bias" (zero but the bias ``init_bias``: sigmoid(-2) = 12 % per 40 ms decision); shaping: "none" | "potential";
     potential_scale: (scaled reward)/m of the shaping potential; temperature: (first, last) exploration
     temperature tau, linear over the episodes: the training policy moves on with probability
     sigmoid(h / tau) (1 = the policy itself; lower = closer to its deterministic use); critic_warmup:
@@ -61,7 +68,10 @@ class TrainOptions:
     calibration chooses it; quantiles, calibration_every: after learning, the deterministic rule is run
     with each of ``quantiles`` on the same further training throws (not learned from; one per
     calibration_every learning episodes, so 100 for 600) and the quantile with the best mean reward goes
-    into the file (no calibration throws, as for a few episodes: keep ``quantile``); tiers: suite tiers
+    into the file (no calibration throws, as for a few episodes: keep ``quantile``); validation,
+    validation_seed: the finished policy and the fixed schedule catch the first ``validation`` throws of
+    suite seed ``validation_seed`` (whole episodes; neither training nor held-out throws), and their
+    caught / fell / missed counts and mean reward go into the file (0: no validation); tiers: suite tiers
     the throws cycle through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
     n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
 
@@ -70,6 +80,8 @@ class TrainOptions:
     gamma: float = 1.0
     lam: float = 0.5
     reward_scale: float = 1e-3
+    start: str = "fixed"
+    sharpness: float = 25.0
     init_bias: float = -2.0
     shaping: str = "none"
     potential_scale: float = 1.0
@@ -79,13 +91,17 @@ class TrainOptions:
     temperature: tuple = (1.0, 1.0)
     critic_warmup: int = 100
     quantile: float = 0.5
-    quantiles: tuple = (0.2, 0.3, 0.4, 0.5, 0.6)
+    quantiles: tuple = (0.2, 0.4, 0.6)
     calibration_every: int = 6
+    validation: int = 60
+    validation_seed: int = 2024
 
     def __post_init__(self):
         if self.shaping not in SHAPINGS:
             raise ValueError(f"shaping {self.shaping!r} must be one of {', '.join(SHAPINGS)}")
-        for name in ("alpha_actor", "alpha_critic", "reward_scale"):
+        if self.start not in STARTS:
+            raise ValueError(f"start {self.start!r} must be one of {', '.join(STARTS)}")
+        for name in ("alpha_actor", "alpha_critic", "reward_scale", "sharpness"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} {v!r} must be a positive number")
@@ -97,6 +113,8 @@ class TrainOptions:
             raise ValueError(f"quantile {self.quantile!r} and quantiles {self.quantiles!r} must be between 0 and 1")
         if self.calibration_every < 1:
             raise ValueError(f"calibration_every {self.calibration_every!r} must be at least 1")
+        if self.validation < 0 or self.validation_seed < 0:
+            raise ValueError("validation and validation_seed must be 0 or more")
         if self.batch < 1 or self.chart_every < 1:
             raise ValueError("batch and chart_every must be at least 1")
         bad = [t for t in self.tiers if t not in TIERS]
@@ -115,6 +133,16 @@ class TrainResult:
     summary: dict = field(default_factory=dict)
 
 
+def starting_policy(options: TrainOptions) -> Policy:
+    """The policy training starts from (``TrainOptions.start``): the fixed schedule of gains.toml as a
+    policy, or zero weights but the actor's bias."""
+    if options.start == "bias":
+        return Policy.untrained(options.init_bias)
+    schedule = load_gains()["schedule"]
+    thresholds = {"ready": schedule["reach_at"], "reaching": schedule["adapt_at"]}
+    return Policy.from_schedule(thresholds, options.sharpness)
+
+
 def training_throws(episodes: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig()) -> list[int]:
     """Suite indices (of suite seed ``seed``) of the first ``episodes`` throws the planner does not decline."""
     out, i = [], 0
@@ -130,7 +158,7 @@ def training_throws(episodes: int, seed: int, tiers=TIERS, config: CatchConfig =
 def run_episode(job: tuple) -> dict:
     """Simulate one training episode (a picklable job). ``job`` = (suite seed, suite index, tiers, actor
     (2, F), rng seed (tuple of ints), full: run to the end). Returns the decision log (t (K,) s, phase
-    (K,) index into DECIDING, state (K, 4), moved (K,) bool), reward (thesis units), arrived, phase_time,
+    (K,) index into DECIDING, state (K, 5), moved (K,) bool), reward (thesis units), arrived, phase_time,
     outcome (None unless full) and tier."""
     suite_seed, index, tiers, actor, rng_seed, full = job
     st = suite_throw(suite_seed, index, tiers)
@@ -146,7 +174,7 @@ def run_episode(job: tuple) -> dict:
     return {
         "index": index, "tier": st.tier, "reward": ep.reward(), "arrived": ep.arrival.arrived is not None,
         "t": np.array([d[0] for d in log]), "phase": np.array([d[1] for d in log], int),
-        "state": np.array([d[2] for d in log], float).reshape(-1, 4),
+        "state": np.array([d[2] for d in log], float).reshape(-1, len(STATE)),
         "moved": np.array([d[3] for d in log], bool),
         "phase_time": {p: round(v, 4) for p, v in phase_time.items()},
         "outcome": r.outcome if full else None,
@@ -163,6 +191,27 @@ def run_deterministic(job: tuple) -> float:
     ep.stop_at_reward = True
     ep.run()
     return ep.reward()
+
+
+def run_validation(job: tuple) -> tuple:
+    """(tier, outcome, reward) of one whole validation episode (a picklable job): ``job`` = (suite seed,
+    suite index, actor (2, A) and quantile of the policy, or None and None for the fixed schedule)."""
+    suite_seed, index, actor, quantile = job
+    st = suite_throw(suite_seed, index)
+    schedule = None if actor is None else PolicySchedule(Policy(actor, np.zeros((len(DECIDING), N_FEATURES)),
+                                                                quantile=quantile))
+    ep = Episode(st.throw, CatchConfig(schedule="fixed"), episode_seed(suite_seed, index), schedule)
+    r = ep.run()
+    return st.tier, r.outcome, ep.reward()
+
+
+def validation_stats(runs: list) -> dict:
+    """caught, fell, missed, declined counts and the mean reward (thesis units, the throws not declined)
+    of validation runs [(tier, outcome, reward)]."""
+    rewards = [r for _, _, r in runs if r is not None]
+    counts = Counter(o for _, o, _ in runs)
+    return {**{k: counts[k] for k in ("caught", "fell", "missed", "declined")},
+            "mean_reward": round(float(np.mean(rewards)), 1) if rewards else None}
 
 
 def decided_before_reward(ep: Episode, t: float) -> bool:
@@ -183,6 +232,7 @@ def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainO
     if k_max == 0:
         return 0.0
     phis = [features(s) for s in episode["state"]]
+    xs = [actor_features(s) for s in episode["state"]]
     phases, moved = episode["phase"], episode["moved"].astype(float)
     e_c, e_a = np.zeros_like(critic), np.zeros_like(actor)
     decay = opts.gamma * opts.lam
@@ -198,7 +248,7 @@ def td_update(actor: np.ndarray, critic: np.ndarray, episode: dict, opts: TrainO
         e_c *= decay
         e_c[ph] += phi
         e_a *= decay
-        e_a[ph] += (moved[k] - sigmoid(float(actor[ph] @ phi) / tau)) * phi / tau
+        e_a[ph] += (moved[k] - sigmoid(float(actor[ph] @ xs[k]) / tau)) * xs[k] / tau
         critic += opts.alpha_critic * delta * e_c
         if learn_actor:
             actor += opts.alpha_actor * delta * e_a
@@ -217,8 +267,9 @@ def shaping(states: np.ndarray, k: int, opts: TrainOptions) -> float:
 
 
 class Trainer:
-    """Training in steps (one batch of episodes per ``step()``), so a UI can show progress and cancel.
-    ``jobs`` worker processes (at most the batch size are used). Call ``close()`` when done."""
+    """Training in steps (one batch of learning episodes per ``step()``, or a ``chunk`` of calibration or
+    validation episodes: 8 per worker, the batch size with one process), so a UI can show progress and
+    cancel. ``jobs`` worker processes (at most the batch size are used). Call ``close()`` when done."""
 
     def __init__(self, episodes: int = 600, seed: int = 0, options: TrainOptions = TrainOptions(), jobs: int = 1):
         if not (isinstance(episodes, int) and episodes >= 0):
@@ -229,10 +280,13 @@ class Trainer:
         self.indices = indices[:episodes]
         self.calibration = [(i, q) for q in options.quantiles for i in indices[episodes:]]
         self.calibration_rewards: list[float] = []
-        start = Policy.untrained(options.init_bias)
+        self.validation = [(kind, i) for kind in ("policy", "fixed") for i in range(options.validation)]
+        self.validation_runs: list[tuple] = []
+        start = starting_policy(options)
         self.actor, self.critic = start.actor.copy(), start.critic.copy()
         self.history: list[dict] = []
         self.jobs = max(1, min(int(jobs), options.batch))
+        self.chunk = options.batch if self.jobs == 1 else 8 * self.jobs   # calibration, validation per step
         self.pool = ProcessPoolExecutor(self.jobs) if self.jobs > 1 else None
         self.started = time.perf_counter()
 
@@ -242,24 +296,33 @@ class Trainer:
         return len(self.history)
 
     @property
-    def finished(self) -> bool:
+    def calibrated(self) -> bool:
         """Whether learning and calibration are both done."""
         return self.done >= self.episodes and len(self.calibration_rewards) >= len(self.calibration)
 
     @property
+    def finished(self) -> bool:
+        """Whether learning, calibration and validation are all done."""
+        return self.calibrated and len(self.validation_runs) >= len(self.validation)
+
+    @property
     def total(self) -> int:
-        """Learning plus calibration episodes."""
-        return self.episodes + len(self.calibration)
+        """Learning, calibration and validation episodes."""
+        return self.episodes + len(self.calibration) + len(self.validation)
 
     @property
     def completed(self) -> int:
-        """Learning plus calibration episodes finished so far."""
-        return self.done + len(self.calibration_rewards)
+        """Learning, calibration and validation episodes finished so far."""
+        return self.done + len(self.calibration_rewards) + len(self.validation_runs)
 
     def step(self) -> list[dict]:
-        """Run and learn from the next batch of episodes, or run the next batch of calibration episodes
-        once learning is over; returns the learning episodes' history entries ([] otherwise)."""
+        """Run and learn from the next batch of episodes, or run the next batch of calibration, then of
+        validation episodes once learning is over; returns the learning episodes' history entries ([]
+        otherwise)."""
         n0 = self.done
+        if self.calibrated:
+            self.validate_some()
+            return []
         if n0 >= self.episodes:
             self.calibrate_some()
             return []
@@ -278,15 +341,35 @@ class Trainer:
                 entry["actor"] = (actor / self.tau(n)).tolist()     # the weights the episode ran with
             self.history.append(entry)
             entries.append(entry)
+        if not (np.all(np.isfinite(self.actor)) and np.all(np.isfinite(self.critic))):
+            raise ValueError(f"the learning diverged by episode {self.done} (weights that are not finite numbers); "
+                             "nothing was written: train with smaller alpha_critic, alpha_actor or lam")
         return entries
 
     def calibrate_some(self) -> None:
-        """Run the next ``batch`` calibration episodes with the learned weights."""
+        """Run the next ``chunk`` calibration episodes with the learned weights."""
         k = len(self.calibration_rewards)
         jobs = [(self.seed, i, tuple(self.options.tiers), self.actor, q)
-                for i, q in self.calibration[k:k + self.options.batch]]
+                for i, q in self.calibration[k:k + self.chunk]]
         run = self.pool.map(run_deterministic, jobs) if self.pool else map(run_deterministic, jobs)
         self.calibration_rewards.extend(run)
+
+    def validate_some(self) -> None:
+        """Run the next ``chunk`` validation episodes (the learned policy, then the fixed schedule)."""
+        k, q = len(self.validation_runs), self.quantile()
+        jobs = [(self.options.validation_seed, i, self.actor if kind == "policy" else None, q)
+                for kind, i in self.validation[k:k + self.chunk]]
+        run = self.pool.map(run_validation, jobs) if self.pool else map(run_validation, jobs)
+        self.validation_runs.extend(run)
+
+    def validation_table(self) -> dict:
+        """The validation table (see TrainOptions.validation) once done, else {}."""
+        n = self.options.validation
+        if not n or len(self.validation_runs) < len(self.validation):
+            return {}
+        return {"throws": f"suite seed {self.options.validation_seed}, throws 0-{n - 1}, whole episodes",
+                "policy": validation_stats(self.validation_runs[:n]),
+                "fixed": validation_stats(self.validation_runs[n:])}
 
     def calibration_table(self) -> dict:
         """Mean reward (thesis units) of the calibration throws per quantile, {quantile: mean}, once done."""
@@ -326,6 +409,8 @@ class Trainer:
             meta["calibration"] = {"throws": f"the next {len(self.calibration) // len(o.quantiles)} throws "
                                              "of the suite seed the planner does not decline",
                                    "mean_reward": {str(q): r for q, r in calibration.items()}}
+        if self.validation_table():
+            meta["validation"] = self.validation_table()
         return Policy(self.actor.copy(), self.critic.copy(), meta, name="policy:trained", quantile=self.quantile())
 
     def close(self) -> None:
@@ -347,7 +432,7 @@ def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: 
     """Train the timing policy on ``episodes`` training throws of suite seed ``seed`` and write it to ``out``
     (a .npz path; None = do not write). ``episodes=0`` writes the untrained starting policy.
     ``progress(i, n, entry)`` is called after every learning episode (its history entry) and every batch of
-    calibration episodes (entry None). ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
+    calibration or validation episodes (entry None). ``jobs``: worker processes (1 or 2; the result does not depend on it)."""
     trainer = Trainer(episodes, seed, options, jobs)
     try:
         while not trainer.finished:
@@ -364,7 +449,8 @@ def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: 
     summary = {"episodes": episodes, "seed": seed, "jobs": trainer.jobs, "wall_seconds": round(wall, 2),
                "options": {**asdict(options), "tiers": list(options.tiers)}, **summarise(trainer.history),
                "quantile": policy.quantile,
-               "calibration": {str(q): r for q, r in trainer.calibration_table().items()}}
+               "calibration": {str(q): r for q, r in trainer.calibration_table().items()},
+               "validation": trainer.validation_table()}
     if out is not None:
         path = policy.save(out)
         import hashlib
@@ -375,9 +461,9 @@ def train(episodes: int = 600, seed: int = 0, out=None, progress=None, *, jobs: 
 
 def print_progress(i: int, n: int, entry: dict, _recent: list = []) -> None:   # noqa: B006 (running mean)
     """A one-line progress bar on stderr with the mean reward of the last 20 episodes (``entry`` None:
-    calibrating)."""
+    calibrating or validating)."""
     if entry is None:
-        progress_bar(i, n, "calibrating the deterministic rule")
+        progress_bar(i, n, "calibrating the deterministic rule, then validating")
         return
     if i == 1:
         _recent.clear()

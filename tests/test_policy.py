@@ -18,22 +18,23 @@ import pytest
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
-from sim_core.fingerprint import GAINS, MJCF, check, fingerprint
-from sim_core.policy import (ARRAY_NAMES, DECIDING, DECISION_INTERVAL, FORMAT, FORMAT_VERSION, N_FEATURES, Policy,
-                             PolicySchedule, feature_layout, features, load_policy)
+from sim_core.fingerprint import GAINS, MJCF, check, fingerprint, stale_message
+from sim_core.policy import (ARRAY_NAMES, DECIDING, DECISION_INTERVAL, FORMAT, FORMAT_VERSION, N_ACTOR, N_FEATURES,
+                             DEFAULT_POLICY, Policy, PolicySchedule, actor_features, feature_layout, features,
+                             load_policy)
 from sim_core.throws import ThrowSpec, episode_seed, suite_throw
 from sim_core.train import TrainOptions, Trainer, decided_before_reward, train
 
 ROOT = Path(__file__).resolve().parents[1]
 THROW = ThrowSpec.aimed([0.5, -6.0, 1.6], [0.3, 0.0, 1.3], 1.0)
-QUICK = TrainOptions(chart_every=1000, critic_warmup=1)   # the actor learns from the 2nd episode on
+QUICK = TrainOptions(chart_every=1000, critic_warmup=1, validation=0)   # the actor learns from the 2nd episode on
 
 
 def npz_bytes(**overrides) -> bytes:
     """A policy file's bytes with some arrays replaced (None = left out)."""
     arrays = {"format": np.array(FORMAT), "version": np.array(FORMAT_VERSION), "features": feature_layout(),
               "rule": np.array([DECISION_INTERVAL, 0.5]),
-              "actor": np.zeros((len(DECIDING), N_FEATURES)), "critic": np.zeros((len(DECIDING), N_FEATURES)),
+              "actor": np.zeros((len(DECIDING), N_ACTOR)), "critic": np.zeros((len(DECIDING), N_FEATURES)),
               "meta": np.array("{}")}
     arrays.update(overrides)
     buf = io.BytesIO()
@@ -42,10 +43,12 @@ def npz_bytes(**overrides) -> bytes:
 
 
 def test_features_have_the_documented_size_and_range():
-    phi = features((3.0, 0.5, 0.2, 0.0))
+    phi = features((3.0, 0.5, 0.2, 0.0, 0.4))
     assert phi.shape == (N_FEATURES,) and phi[0] == 1.0
-    assert np.all(phi >= 0) and np.isclose(phi.sum(), 4.0)
-    assert np.all(np.isfinite(features((1e6, -5.0, 1e3, 50.0))))    # clipped to the grids
+    assert np.all(phi >= 0) and np.isclose(phi.sum(), 5.0)
+    assert np.all(np.isfinite(features((1e6, -5.0, 1e3, 50.0, 1e3))))    # clipped to the grids
+    x = actor_features((3.0, 0.5, 0.2, 0.1, 0.4))
+    assert x.shape == (N_ACTOR,) and np.allclose(x, [1.0, 0.5, 0.2, 0.1, 3.0 / 8.0, 0.4 / 0.5])
 
 
 def test_same_seed_gives_identical_policy_bytes(tmp_path):
@@ -59,7 +62,7 @@ def test_same_seed_gives_identical_policy_bytes(tmp_path):
 
 
 def test_saved_policy_round_trips(tmp_path):
-    p = Policy(np.arange(2.0 * N_FEATURES).reshape(2, -1), np.ones((2, N_FEATURES)), {"seed": 1})
+    p = Policy(np.arange(2.0 * N_ACTOR).reshape(2, -1), np.ones((2, N_FEATURES)), {"seed": 1})
     p.quantile = 0.7
     q = Policy.load(p.save(tmp_path / "p.npz"))
     assert np.array_equal(q.actor, p.actor) and np.array_equal(q.critic, p.critic) and q.meta == {"seed": 1}
@@ -72,16 +75,16 @@ def test_saved_policy_round_trips(tmp_path):
 @pytest.mark.parametrize("content, message", [
     (b"this is not a zip file at all", "not a valid .npz"),
     ("truncated", "not a valid .npz"),
-    (npz_bytes(version=np.array(2)), "format version 2"),
-    (npz_bytes(actor=np.zeros((2, N_FEATURES + 1))), "shape"),
+    (npz_bytes(version=np.array(1)), "format version 1"),
+    (npz_bytes(actor=np.zeros((2, N_ACTOR + 1))), "shape"),
     (npz_bytes(critic=np.zeros((3, N_FEATURES))), "shape"),
-    (npz_bytes(actor=np.full((2, N_FEATURES), np.nan)), "non-finite"),
+    (npz_bytes(actor=np.full((2, N_ACTOR), np.nan)), "non-finite"),
     (npz_bytes(critic=np.full((2, N_FEATURES), np.inf)), "non-finite"),
     (npz_bytes(actor=None), "missing array(s) actor"),
     (npz_bytes(extra=np.zeros(3)), "unexpected array(s) extra"),
     (npz_bytes(format=np.array("something.else")), "format"),
     (npz_bytes(features=np.zeros(5)), "feature layout"),
-    (npz_bytes(actor=np.zeros((2, N_FEATURES), np.float32)), "dtype"),
+    (npz_bytes(actor=np.zeros((2, N_ACTOR), np.float32)), "dtype"),
     (npz_bytes(meta=np.array("not json")), "not JSON"),
     (npz_bytes(rule=np.array([0.1, 0.5])), "decides every 0.1 s"),
     (npz_bytes(rule=np.array([DECISION_INTERVAL, 1.5])), "quantile"),
@@ -165,7 +168,7 @@ def test_calibration_puts_the_best_quantile_into_the_file():
     policy = t.policy()
     assert policy.quantile == max(table, key=table.get)
     assert policy.meta["calibration"]["mean_reward"] == {str(q): r for q, r in table.items()}
-    assert Trainer(episodes=0, seed=2).total == 0        # the untrained policy is not calibrated
+    assert Trainer(episodes=0, seed=2, options=QUICK).total == 0     # the untrained policy is not calibrated
 
 
 def test_a_palm_that_meets_the_ball_has_arrived():
@@ -255,3 +258,39 @@ def test_policy_command_checks_another_file(tmp_path, capsys):
     assert main(["policy", "--policy", str(path)]) == 0                 # without --check: a report only
     capsys.readouterr()
     assert main(["policy", "--check", "--policy", str(tmp_path / "none.npz")]) == 2
+
+
+def test_training_records_a_validation_table_against_the_fixed_schedule():
+    options = dataclasses.replace(QUICK, validation=3, calibration_every=1000)
+    t = Trainer(episodes=2, seed=2, options=options, jobs=1)
+    assert t.total == 2 + 2 * 3
+    while not t.finished:
+        t.step()
+    table = t.policy().meta["validation"]
+    assert table["throws"] == "suite seed 2024, throws 0-2, whole episodes"
+    for kind in ("policy", "fixed"):
+        assert sum(table[kind][k] for k in ("caught", "fell", "missed", "declined")) == 3
+        assert table[kind]["mean_reward"] is not None
+
+
+def test_the_fixed_schedule_as_a_policy_moves_on_at_its_thresholds():
+    thresholds = {"ready": 0.6, "reaching": 0.3}
+    r = simulate(THROW, seed=0, schedule=PolicySchedule(Policy.from_schedule(thresholds, 25.0), greedy="argmax"))
+    starts = {p["phase"]: p["start"] for p in r.phases}
+    t_int = Episode(THROW, CatchConfig(schedule="fixed"), 0).plan.interception_time
+    assert t_int - starts["reaching"] == pytest.approx(0.6, abs=DECISION_INTERVAL)
+    assert t_int - starts["adapting"] == pytest.approx(0.3, abs=DECISION_INTERVAL)
+
+
+def test_learning_that_diverges_is_reported_and_writes_nothing(tmp_path):
+    options = dataclasses.replace(QUICK, alpha_critic=1e200, calibration_every=1000)
+    with pytest.raises(ValueError, match="diverged"), np.errstate(all="ignore"):
+        train(4, seed=3, out=tmp_path / "p.npz", jobs=1, options=options)
+    assert not (tmp_path / "p.npz").exists()
+
+
+def test_bundled_policy_is_not_stale():
+    """The bundled policy was trained against this checkout's body, gains, throw suite, features and
+    episode code; after a change to any of them, retrain it (the message names the command)."""
+    report = check(load_policy("").meta)
+    assert not report["stale"], stale_message(report, DEFAULT_POLICY)

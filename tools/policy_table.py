@@ -1,15 +1,13 @@
-"""The results table of docs/policy.md: trained policy vs fixed schedule vs untrained policy on held-out suite seeds.
+"""The results table of docs/policy.md: trained policy vs fixed schedule on held-out suite seeds.
 
-    python tools/policy_table.py --seed 31337 [4242 ...] --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
+    python tools/policy_table.py --seed 51413 [62524 ...] --n 150 [--policy rigs/policies/default.npz] [--jobs 1]
 
 Trains nothing. Runs the same ``n`` throws of the standard suite (suite seed ``--seed``, the same reaction
 times) with each schedule, exactly as ``python -m sim_core eval --n N --seed S --schedule ...`` does, and
 prints the markdown table (stdout) and one JSON line with the figures (last line). With several seeds the
 table pools their throws (n per seed) and adds each seed's caught count and mean reward; the last rows
-give the trained-minus-fixed reward difference per throw (mean and standard error). The untrained policy is
-the starting point of training (``python -m sim_core train --episodes 0``: the actor bias of
-``TrainOptions.init_bias``, zero elsewhere), written to a temporary file. Re-run it after retraining the
-policy (for example when the simulation changed).
+give the trained-minus-fixed reward difference per throw (mean and standard error: paired, the same
+throws). Re-run it after retraining the policy (for example when the simulation changed).
 """
 
 from __future__ import annotations
@@ -18,7 +16,6 @@ import argparse
 import json
 import os
 import sys
-import tempfile
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -27,9 +24,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from sim_core.config import CatchConfig  # noqa: E402
 from sim_core.evaluate import run_one, summarise  # noqa: E402
-from sim_core.policy import DEFAULT_POLICY, Policy, load_policy  # noqa: E402
+from sim_core.policy import DEFAULT_POLICY, load_policy  # noqa: E402
 from sim_core.throws import TIERS  # noqa: E402
-from sim_core.train import TrainOptions  # noqa: E402
 
 FAILED = -20000.0
 
@@ -118,31 +114,30 @@ def table(cols: dict) -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--seed", type=int, nargs="+", default=[31337], help="suite seed(s) of the throws (held out)")
+    p.add_argument("--seed", type=int, nargs="+", default=[51413], help="suite seed(s) of the throws (held out)")
     p.add_argument("--n", type=int, default=150)
     p.add_argument("--policy", default=str(DEFAULT_POLICY), help="the trained policy file")
     p.add_argument("--jobs", type=int, default=1, help="worker processes")
     a = p.parse_args(argv)
     load_policy(a.policy)                                     # a bad file fails here, naming it
-    with tempfile.TemporaryDirectory() as tmp:
-        untrained = Policy.untrained(TrainOptions().init_bias)
-        untrained.quantile = TrainOptions().quantile
-        path = untrained.save(os.path.join(tmp, "untrained.npz"))
-        configs = {"trained policy": CatchConfig(schedule="policy", policy=a.policy),
-                   "fixed schedule": CatchConfig(schedule="fixed"),
-                   "untrained policy": CatchConfig(schedule="policy", policy=str(path))}
-        cols = {}
-        for name, config in configs.items():
-            print(f"{name} ...", file=sys.stderr, flush=True)
-            runs = {seed: run(config, seed, a.n, a.jobs) for seed in a.seed}
-            episodes = [e for _, es in runs.values() for e in es]
-            cols[name] = column(summarise(episodes), episodes,
-                                {seed: (caught(es), summary["mean_reward"])
-                                 for seed, (summary, es) in runs.items()})
+    configs = {"trained policy": CatchConfig(schedule="policy", policy=a.policy),
+               "fixed schedule": CatchConfig(schedule="fixed")}
+    cols = {}
+    for name, config in configs.items():
+        print(f"{name} ...", file=sys.stderr, flush=True)
+        runs = {seed: run(config, seed, a.n, a.jobs) for seed in a.seed}
+        episodes = [e for _, es in runs.values() for e in es]
+        cols[name] = column(summarise(episodes), episodes,
+                            {seed: (caught(es), summary["mean_reward"]) for seed, (summary, es) in runs.items()})
     print(table(cols))
+    diff = np.subtract(cols["trained policy"]["rewards"], cols["fixed schedule"]["rewards"])
     print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
-                      **{k.split()[0]: {"caught": c["caught"], "mean_reward": round(c["mean_reward"], 1),
-                                        "arrived": c["arrived"], "not_declined": c["not_declined"]}
+                      "reward_difference": {"mean": round(float(diff.mean()), 1),
+                                            "standard_error": round(float(diff.std(ddof=1) / np.sqrt(diff.size)), 1)},
+                      **{k.split()[0]: {"caught": c["caught"], "fell": c["fell"],
+                                        "mean_reward": round(c["mean_reward"], 1), "arrived": c["arrived"],
+                                        "not_declined": c["not_declined"],
+                                        "per_seed": {str(sd): list(v) for sd, v in c["per_seed"].items()}}
                          for k, c in cols.items()}}))
     return 0
 
