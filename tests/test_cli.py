@@ -89,7 +89,7 @@ def test_catch_refuses_conflicting_or_missing_throw_arguments(capsys, argv, mess
     ([*AIM, "--f-max", "0"], "max hand force (--f-max) 0 N must be above 0 and at most 1000 N"),
     ([*AIM, "--f-max", "inf"], "--f-max inf must be a finite number"),
     ([*AIM, "--schedule", "fixed", "--policy", "p.npz"], "--policy needs --schedule policy"),
-    ([*AIM, "--policy", "nowhere.npz"], "nowhere.npz"),
+    ([*AIM, "--schedule", "policy", "--policy", "nowhere.npz"], "nowhere.npz"),
 ])
 def test_bad_throw_and_config_values_name_the_setting(capsys, argv, message):
     assert message in refused(capsys, "catch", *argv)
@@ -268,7 +268,7 @@ def test_walk_refuses_a_target_with_random_targets(capsys):
 
 
 def test_a_missing_command_or_a_conflicting_stand_is_refused(capsys):
-    assert "give a command: catch, eval, train, stand, walk, bench" in refused(capsys)
+    assert "give a command: catch, eval, train, policy, stand, walk, bench" in refused(capsys)
     assert "not both" in refused(capsys, "stand", "--survey", "--push", "100", "0")
 
 
