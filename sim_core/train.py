@@ -70,7 +70,8 @@ class TrainOptions:
     calibration_every learning episodes, so 100 for 600) and the quantile with the best mean reward goes
     into the file (no calibration throws, as for a few episodes: keep ``quantile``); validation,
     validation_seed: the finished policy and the fixed schedule catch the first ``validation`` throws of
-    suite seed ``validation_seed`` (whole episodes; neither training nor held-out throws), and their
+    suite seed ``validation_seed`` (at most one per 10 learning episodes; whole episodes, neither training
+    nor held-out throws), and their
     caught / fell / missed counts and mean reward go into the file (0: no validation); tiers: suite tiers
     the throws cycle through; batch: episodes run on the same weights; chart_every: the history keeps the actor weights every
     n-th episode ran with, so tools/policy_charts.py can rerun it to its end for the phase chart."""
@@ -280,7 +281,8 @@ class Trainer:
         self.indices = indices[:episodes]
         self.calibration = [(i, q) for q in options.quantiles for i in indices[episodes:]]
         self.calibration_rewards: list[float] = []
-        self.validation = [(kind, i) for kind in ("policy", "fixed") for i in range(options.validation)]
+        self.n_validation = min(options.validation, episodes // 10)
+        self.validation = [(kind, i) for kind in ("policy", "fixed") for i in range(self.n_validation)]
         self.validation_runs: list[tuple] = []
         start = starting_policy(options)
         self.actor, self.critic = start.actor.copy(), start.critic.copy()
@@ -364,7 +366,7 @@ class Trainer:
 
     def validation_table(self) -> dict:
         """The validation table (see TrainOptions.validation) once done, else {}."""
-        n = self.options.validation
+        n = self.n_validation
         if not n or len(self.validation_runs) < len(self.validation):
             return {}
         return {"throws": f"suite seed {self.options.validation_seed}, throws 0-{n - 1}, whole episodes",

@@ -262,8 +262,9 @@ def test_policy_command_checks_another_file(tmp_path, capsys):
 
 def test_training_records_a_validation_table_against_the_fixed_schedule():
     options = dataclasses.replace(QUICK, validation=3, calibration_every=1000)
-    t = Trainer(episodes=2, seed=2, options=options, jobs=1)
-    assert t.total == 2 + 2 * 3
+    assert Trainer(episodes=20, seed=2, options=options).total == 20 + 2 * 2     # one per 10 episodes
+    t = Trainer(episodes=30, seed=2, options=options, jobs=1)
+    assert t.total == 30 + 2 * 3
     while not t.finished:
         t.step()
     table = t.policy().meta["validation"]

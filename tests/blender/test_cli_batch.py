@@ -169,7 +169,7 @@ def test_throw_list_and_a_failed_take(cli, core, capfd, tmp_path, monkeypatch):
     (["generate", "--out", "{tmp}", "--strategy", "feet"], "--strategy"),
     (["sweep", "--out", "{tmp}", "--height", "2:1:5"], "--height"),
     (["generate", "--out", "{tmp}", "--schedule", "fixed", "--policy", "p.npz"], "--schedule policy"),
-    (["generate", "--out", "{tmp}", "--policy", "{tmp}/p.npz"], "p.npz"),       # the policy is the default
+    (["generate", "--out", "{tmp}", "--schedule", "policy", "--policy", "{tmp}/p.npz"], "p.npz"),
     (["batch", "--count", "2", "--out", "{tmp}", "--schedule", "policy", "--policy", "{tmp}/missing.npz"],
      "missing.npz"),
     (["frobnicate"], "invalid choice"),
