@@ -25,8 +25,10 @@ from .scene_setup import describe_error
 
 PARENT_PANEL = "CATCH_MOTION_PT_catch"
 SCHEDULE_ITEMS = (
-    ('POLICY', "Learned Policy", "Phase timing by the trained actor-critic policy"),
-    ('FIXED', "Fixed Thresholds", "Phase timing by the fixed thresholds of gains.toml (the baseline)"),
+    ('FIXED', "Fixed Thresholds", "Phase timing by the fixed thresholds of gains.toml (the default: it "
+                                  "catches more throws than the bundled policy)"),
+    ('POLICY', "Learned Policy", "Phase timing by a trained actor-critic policy (the bundled one arrives "
+                                 "closer to just in time but catches fewer throws)"),
 )
 _RUNNING = {}       # scene name -> TrainingJob while a modal training runs
 # File paths that may start with // (relative to the .blend file); Blender 4.x has no such option.
@@ -257,6 +259,8 @@ class CATCH_MOTION_PT_policy(bpy.types.Panel):
         layout.use_property_split = True
         layout.use_property_decorate = False
         layout.prop(s, "schedule")
+        if s.schedule == 'POLICY' and not s.policy_path:
+            layout.label(text="The bundled policy catches fewer throws than Fixed Thresholds", icon='INFO')
         row = layout.row()
         row.enabled = s.schedule == 'POLICY'
         row.prop(s, "policy_path")
