@@ -41,7 +41,7 @@ PRODUCT = ("sim_core", "addon", "rigs", ":(exclude)*.md")   # the code whose beh
 
 EVAL_SEEDS = (14243, 25354, 36465, 47576, 58687)
 WALK_SEEDS = {"point": (4669, 8128), "heading": (2357, 1113)}
-POLICY_SEEDS = ("31337", "4242", "9001", "60606")
+POLICY_SEEDS = ("51413", "62524", "73635", "84746")   # held out: chosen before the policy table's one run
 SIDESTEP_SEEDS = ("13254", "24365", "35476", "46587", "57698")
 TIERS = ("reach", "step", "walk")
 
@@ -97,7 +97,8 @@ def _walk(kind: str, seed: int) -> Run:
 RUNS = (
     *(_eval(s) for s in EVAL_SEEDS),
     Run("policy_table", ("tools/policy_table.py", "--seed", *POLICY_SEEDS, "--n", "150", "--jobs", "2"),
-        (("--seed", "31337"), ("--n", "4")), cores=2, output="text"),
+        (("--seed", "51413"), ("--n", "4")), cores=2, output="text"),
+    Run("policy_check", ("-m", "sim_core", "policy", "--check", "--json")),
     *(_walk(kind, s) for kind, seeds in WALK_SEEDS.items() for s in seeds),
     Run("stand", ("-m", "sim_core", "stand", "--seconds", "10", "--json"), (("--seconds", "1"),)),
     Run("stand_survey", ("-m", "sim_core", "stand", "--survey", "--json")),
@@ -253,8 +254,7 @@ def catching(recs: dict) -> str:
     return "\n\n".join([
         "## Catching: the standard throw suite",
         f"{es[0]['n']} throws ({es[0]['by_tier']['reach']['n']} per tier) on each of {len(es)} suite seeds, "
-        f"with the bundled timing policy "
-        f"(`{es[0]['policy']}`); the seeds were not used to tune anything.",
+        f"with eval's default timing (`{es[0]['policy']}`); the seeds were not used to tune anything.",
         code(recs[f"eval_{EVAL_SEEDS[0]}"]["command"] + "   # and --seed " + ", ".join(map(str, EVAL_SEEDS[1:]))),
         table(rows),
         "\n".join([
@@ -274,14 +274,31 @@ def catching(recs: dict) -> str:
     ])
 
 
+def reward_difference(recs: dict) -> str:
+    """The trained-minus-fixed thesis reward per throw, paired over the same throws ('+869 +- 146')."""
+    d = recs["policy_table"]["json"]["reward_difference"]
+    return f"{d['mean']:+.0f} +- {d['standard_error']:.0f}"
+
+
+def policy_freshness(recs: dict) -> str:
+    """One sentence: the bundled policy's fingerprint and whether it is stale against the measured code."""
+    rec = recs["policy_check"]
+    c = rec["json"]
+    state = (f"**stale**: trained against other inputs (changed: {', '.join(c['changed']) or 'the fingerprint'}); "
+             "retrain it with `make policy`" if c["stale"] else "not stale: trained against this code")
+    return (f"The bundled policy `{c['name']}` has the training fingerprint `{c['trained_fingerprint']}`; this "
+            f"code's is `{c['current_fingerprint']}`, so it is {state} (`{rec['command']}`).")
+
+
 def policy_section(recs: dict) -> str:
-    """The policy table (tools/policy_table.py's markdown) and its command."""
+    """The policy table (tools/policy_table.py's markdown), its command and the policy's fingerprint."""
     rec = recs["policy_table"]
     return "\n\n".join([
         "## The learned timing policy against the fixed schedule",
-        "The same held-out throws with the bundled policy, the fixed thresholds of `gains.toml` and the "
-        "untrained policy (the start of training); [policy.md](policy.md) explains the table and how to retrain.",
-        code(rec["command"]), rec["text"]])
+        "The same held-out throws with the bundled policy and with the fixed thresholds of `gains.toml` (the "
+        f"default); the trained policy minus the fixed schedule, paired per throw: {reward_difference(recs)} "
+        "thesis reward. [policy.md](policy.md) explains the table and how to retrain.",
+        code(rec["command"]), rec["text"], policy_freshness(recs)])
 
 
 def walk_totals(recs: dict, kind: str) -> dict:
@@ -424,9 +441,10 @@ def readme_rows(recs: dict) -> str:
     rows += [
         ["falls while catching", f"{falls} of {sum(e['n'] for e in es)} episodes", "the same",
          "[results](docs/results.md)"],
-        ["learned timing policy", f"{pol['trained']['caught']} caught of {len(pol['seed']) * pol['n']} held-out "
-         f"throws, against {pol['fixed']['caught']} for the fixed schedule", f"`{recs['policy_table']['command']}`",
-         "[policy](docs/policy.md)"],
+        ["learned timing policy (not the default)",
+         f"{pol['trained']['caught']} caught of {len(pol['seed']) * pol['n']} held-out throws, against "
+         f"{pol['fixed']['caught']} for the fixed schedule (the default); thesis reward {reward_difference(recs)} "
+         "per throw, paired", f"`{recs['policy_table']['command']}`", "[policy](docs/policy.md)"],
         ["standing balance", "0.2 s pushes survived: " + ", ".join(f"{v:g} N {k}" for k, v in push.items()),
          f"`{recs['stand_survey']['command']}`", "[results](docs/results.md)"],
         ["walking to a point", f"{point['fell']} falls, {point['arrived']} of {point['n']} arrive within 10 cm "
@@ -484,7 +502,7 @@ def write_documents(recs: dict, quick: bool) -> list[Path]:
         raise SystemExit(f"results: results.md would be {len(text.encode())} bytes, over {MAX_BYTES}")
     readme = between(README.read_text(), "figures", readme_rows(recs), README)
     policy = between(POLICY.read_text(), "policy-table", "\n\n".join(
-        [code(recs["policy_table"]["command"]), recs["policy_table"]["text"]]), POLICY)
+        [code(recs["policy_table"]["command"]), recs["policy_table"]["text"], policy_freshness(recs)]), POLICY)
     targets = {RESULTS: text, README: readme, POLICY: policy}
     if folder:
         targets = {folder / path.name: body for path, body in targets.items()}
