@@ -10,7 +10,8 @@ every ``DECISION_INTERVAL`` = 40 ms (every 5th controller tick of 8 ms) while th
 reaching; adapting is left only by contact (the catching phase is not chosen).
 
 Actor: a linear preference per deciding phase over the state itself, ``h = actor[phase] . x`` with
-``x = actor_features(state)`` (A,) = [1, t_ball s, d_hand m, d_com m, d_ball / 8 m]: h = 0 is a switching
+``x = actor_features(state)`` (A,) = [1, t_ball, d_hand, d_com, d_ball, travel], each over its unit in
+``ACTOR_SCALES``: h = 0 is a switching
 plane in the state, a threshold on t_ball that moves with the distances the hand, the body and the ball
 still have to go. Move on with probability sigmoid(h) (the two-action softmax with the stay preference
 fixed at 0). ``Policy.from_schedule`` writes the fixed schedule in this form (h = k (threshold - t_ball)).
