@@ -70,7 +70,7 @@ class Episode:
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
-        self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
+        self.hand_bodies = [L.hand[s] for s in self.sides]
 
     @property
     def contact_time(self) -> float | None:
@@ -92,8 +92,14 @@ class Episode:
             return self.data.time < self.contact_time + HOLD_WITHIN
         if not self.sides or self.grasp.dropped:
             return False
-        gap = self.data.xpos[self.hand_bodies] - self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
-        return bool(np.min(np.einsum("ij,ij->i", gap, gap)) < self.ends["watch_radius"] ** 2)
+        a, xpos = self.layout.ball_qpos, self.data.xpos
+        bx, by, bz = self.data.qpos[a:a + 3].tolist()
+        near = self.ends["watch_radius"] ** 2
+        for hand in self.hand_bodies:
+            x, y, z = xpos[hand].tolist()
+            if (x - bx) * (x - bx) + (y - by) * (y - by) + (z - bz) * (z - bz) < near:
+                return True
+        return False
 
     def finished(self, step: int) -> bool:
         """Whether the episode is over, decided at controller ticks: the time is up, the reward is known

@@ -8,7 +8,6 @@ import math
 import mujoco
 import numpy as np
 
-from .controllers import cross3
 from .simulation import Simulation
 
 HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as held
@@ -40,15 +39,17 @@ class Grasp:
         self.peak_hand_force = 0.0
         self.peak_give_force = 0.0
         self.hand_travel = 0.0
+        self._vel6 = np.zeros(6)           # mj_objectVelocity's output (angular, linear)
 
     def after_step(self) -> None:
         """Per physics step: grasp on contact, then the force, grip and hold bookkeeping."""
         d, L = self.data, self.layout
         t = d.time
         ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
-        if self.sides and not self.grasped and not self.dropped:
+        if self.sides and not self.grasped and not self.dropped and d.ncon:
+            pairs = d.contact.geom[:d.ncon].tolist()
             for s in self.sides:
-                if not self.grasped and self.touching(L.hand_geom[s]):
+                if not self.grasped and self.touching(L.hand_geom[s], pairs):
                     self.weld(s, t)
         if self.grasped and not self.dropped:
             force = self.ball_force()
@@ -58,23 +59,20 @@ class Grasp:
             if force > self.grip_force:
                 self.release()
             else:
-                hand = L.hand[next(iter(self.grasped))]
-                rel = self.ball_velocity() - self.body_velocity(hand, ball)
-                if self.held_at is None and math.sqrt(float(rel @ rel)) < HOLD_SPEED:
-                    self.held_at = t
+                if self.held_at is None:
+                    rel = self.ball_velocity() - self.body_velocity(L.hand[next(iter(self.grasped))], ball)
+                    if math.sqrt(float(rel @ rel)) < HOLD_SPEED:
+                        self.held_at = t
                 if self.give is not None:
                     palm = d.site_xpos[L.palm[next(iter(self.grasped))]]
                     gap = palm - self.give.start
                     self.hand_travel = max(self.hand_travel, math.sqrt(float(gap @ gap)))
 
-    def touching(self, geom: int) -> bool:
-        """Whether the ball and ``geom`` are in contact (a plain list scan: a few contacts at most)."""
-        d = self.data
-        if d.ncon == 0:
-            return False
+    def touching(self, geom: int, pairs: list) -> bool:
+        """Whether the ball and ``geom`` are in contact, among this step's contacts ``pairs`` ([geom, geom]
+        lists; a plain list scan: a few contacts at most)."""
         ball = self.layout.ball_geom
-        return any((a == ball and b == geom) or (a == geom and b == ball)
-                   for a, b in d.contact.geom[:d.ncon].tolist())
+        return any((a == ball and b == geom) or (a == geom and b == ball) for a, b in pairs)
 
     def weld(self, side: str, t: float) -> None:
         """Weld the ball to the hand of ``side`` in their current relative pose; the first weld is the
@@ -115,9 +113,11 @@ class Grasp:
 
     def body_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
         """World velocity (3,) m/s of ``point`` moving with ``body``."""
-        vel = np.zeros(6)
+        vel = self._vel6
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_XBODY, body, vel, 0)
-        return vel[3:] + cross3(vel[:3], point - self.data.xpos[body])
+        wx, wy, wz, vx, vy, vz = vel.tolist()
+        rx, ry, rz = (p - b for p, b in zip(np.asarray(point, float).tolist(), self.data.xpos[body].tolist()))
+        return np.array([vx + (wy * rz - wz * ry), vy + (wz * rx - wx * rz), vz + (wx * ry - wy * rx)])
 
     def outcome(self, end: float) -> tuple[str, str] | None:
         """("missed", why) for a grasp that did not hold the ball by ``end`` s, None for one that did

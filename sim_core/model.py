@@ -8,6 +8,7 @@ grasp welds. Nothing here applies force to the character: actuators act only on 
 
 from __future__ import annotations
 
+import copy
 import functools
 import tomllib
 import xml.etree.ElementTree as ET
@@ -92,13 +93,15 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
 
 
 def load_model(ball: BallSpec = BallSpec()) -> mujoco.MjModel:
-    """A fresh MjModel of the catcher and the ball (a new object each call; callers may change gains)."""
-    return mujoco.MjModel.from_xml_string(_cached_xml(ball))
+    """A fresh MjModel of the catcher and the ball (a new object each call; callers may change gains): a
+    copy of the one compiled once per ball (copying is about five times faster than compiling)."""
+    return copy.copy(_compiled_model(ball))
 
 
 @functools.lru_cache(maxsize=8)
-def _cached_xml(ball: BallSpec) -> str:
-    return model_xml(ball)
+def _compiled_model(ball: BallSpec) -> mujoco.MjModel:
+    """The compiled model of ``ball``: never handed out, only copied."""
+    return mujoco.MjModel.from_xml_string(model_xml(ball))
 
 
 class Layout:

@@ -15,6 +15,7 @@ from .model import SIDES, Layout
 
 FOREARM_SAMPLES = np.linspace(0.0, 1.0, 5)[:, None]   # where along the forearm, elbow (0) to wrist (1), its
                                                      # clearance from the torso is checked
+CLEAR_SLACK = 1e-9   # m, what ``Reaching.surely_clear`` adds to the margin for its own rounding
 
 
 class Reaching:
@@ -83,6 +84,8 @@ class Reaching:
         rising in front of the chest would otherwise swing its elbow in through the torso. Returns 0.0 when
         the forearm is clear."""
         reach = self.reach
+        if self.surely_clear(data, side, reach["clear_margin"]):
+            return 0.0
         elbow, wrist = data.xpos[self.forearm[side]], data.xpos[self.layout.hand[side]]
         points = elbow + FOREARM_SAMPLES * (wrist - elbow)                             # (5, 3) m
         frame = data.geom_xmat[self.torso_geom].reshape(3, 3)
@@ -102,6 +105,24 @@ class Reaching:
             away[axis] = 1.0 if local[k, axis] >= 0.0 else -1.0
         force = reach["clear_kp"] * shortfall * (frame @ away)                          # (3,) N
         return (self.kin.levers(points[k]) @ force) * self.arm_chain[side]
+
+    def surely_clear(self, data: mujoco.MjData, side: str, margin: float) -> bool:
+        """Whether the forearm of ``side`` is clear of the torso box by more than ``margin`` m (plus
+        CLEAR_SLACK) at all of its FOREARM_SAMPLES points, judged cheaply from below: a point's gap to the
+        box is at least its largest per-axis excess in the box frame less the forearm radius. When this is
+        True ``torso_clearance`` gives 0.0 (the forearm is clear most of the time)."""
+        r = data.geom_xmat[self.torso_geom].tolist()                                # row-major (3, 3)
+        cx, cy, cz = data.geom_xpos[self.torso_geom].tolist()
+        ex, ey, ez = (a - c for a, c in zip(data.xpos[self.forearm[side]].tolist(), (cx, cy, cz)))
+        wx, wy, wz = (a - c for a, c in zip(data.xpos[self.layout.hand[side]].tolist(), (cx, cy, cz)))
+        elbow = [ex * r[i] + ey * r[3 + i] + ez * r[6 + i] for i in range(3)]      # box frame, m
+        wrist = [wx * r[i] + wy * r[3 + i] + wz * r[6 + i] for i in range(3)]
+        half = self.torso_half.tolist()
+        least = margin + self.forearm_radius + CLEAR_SLACK
+        for s in FOREARM_SAMPLES[:, 0].tolist():
+            if max(abs(e + s * (w - e)) - h for e, w, h in zip(elbow, wrist, half)) <= least:
+                return False
+        return True
 
     def palm_torque(self, data: mujoco.MjData, side: str, normal: np.ndarray) -> np.ndarray:
         """Virtual torque (3,) N m on the hand turning its palm (the hand box's thin axis, either face)

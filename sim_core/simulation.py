@@ -31,7 +31,7 @@ import math
 import mujoco
 import numpy as np
 
-from .model import BallSpec, Layout, load_model
+from .model import BallSpec, Layout, as_rows, load_model
 from .result import PHASES
 from .skills import Command, WholeBody, load_gains
 
@@ -147,6 +147,10 @@ class Simulation:
         self.ticks = 0
         self._sound = (self.data.qpos.copy(), self.data.qvel.copy(), self.data.time)
         self._warnings = [self.data.warning[w] for w in BAD_STATE]   # live views of MuJoCo's counters
+        self._counts = self.data.warning.number                      # (mjNWARNING,) live view
+        self._bad = as_rows(np.array(list(BAD_STATE), int))           # the BAD_STATE rows of it
+        d = self.data                                                 # live views read at every tick
+        self._xfrc, self._qfrc, self._actuator_force = d.xfrc_applied, d.qfrc_applied, d.actuator_force
 
     def run(self, episode, fps: float | None = None) -> None:
         """Step until ``episode.finished``, recording an output frame at the step nearest each multiple of
@@ -220,14 +224,14 @@ class Simulation:
     def measure(self) -> None:
         """Honesty bookkeeping: external forces on the character (must stay 0; the test push left out)
         and the largest share of a torque limit used."""
-        d = self.data
-        if self.push is not None or d.xfrc_applied.any() or d.qfrc_applied.any():
-            xfrc = d.xfrc_applied[self.layout.bodies].copy()
+        xfrc_applied, qfrc_applied = self._xfrc, self._qfrc
+        if self.push is not None or xfrc_applied.any() or qfrc_applied.any():
+            xfrc = xfrc_applied[self.layout.bodies]
             if self.push is not None:
                 xfrc[list(self.layout.bodies).index(self.torso)] = 0.0
-            external = max(float(np.abs(xfrc).max()), float(np.abs(d.qfrc_applied).max()))
+            external = max(float(np.abs(xfrc).max()), float(np.abs(qfrc_applied).max()))
             self.max_external = max(self.max_external, external)
-        fraction = float(np.max(np.abs(d.actuator_force) * self.inverse_limit))
+        fraction = float((np.abs(self._actuator_force) * self.inverse_limit).max())
         self.max_torque_fraction = max(self.max_torque_fraction, fraction)
 
     def apply_push(self) -> None:
@@ -241,9 +245,11 @@ class Simulation:
         or qacc. If so, notes when and why and puts the data back to the last state checked sound (the
         last tick's)."""
         d = self.data
-        what = next((words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number), "")
-        if what or not (final or step % CONTROL_EVERY == 0):
-            return bool(what) and self.restore(step, what)
+        if self._counts[self._bad].any():
+            what = next(words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number)
+            return self.restore(step, what)
+        if not (final or step % CONTROL_EVERY == 0):
+            return False
         if not math.isfinite(float(d.qpos @ d.qpos) + float(d.qvel @ d.qvel) + float(d.qacc @ d.qacc)):
             return self.restore(step, "the state became non-finite")
         qpos, qvel, _ = self._sound
