@@ -187,6 +187,8 @@ def add_bench(sub) -> None:
     """``bench``: step cost and catch speed."""
     b = sub.add_parser("bench", help="step cost and catch speed")
     b.add_argument("--repeat", type=whole_number(1), default=5, help="runs; the figures are medians")
+    b.add_argument("--eval-n", type=whole_number(), default=40,
+                   help="suite throws evaluated with 1 and with 2 workers for eval_jobs2_speedup (0: skip)")
     b.set_defaults(run=cmd_bench)
 
 
@@ -215,8 +217,17 @@ def _bench_once(model, qpos, qvel) -> dict:
             "walk_step": w["wall_seconds"] / (w["sim_seconds"] / model.opt.timestep), "outcome": r.outcome}
 
 
+def _eval_seconds(n: int, jobs: int) -> float:
+    """Wall seconds of ``evaluate`` over ``n`` throws of suite seed 0 with ``jobs`` workers."""
+    t0 = time.perf_counter()
+    evaluate(n, 0, jobs=jobs)
+    return time.perf_counter() - t0
+
+
 def cmd_bench(a) -> tuple[dict, int]:
-    """Cost of a bare MuJoCo step and of a controlled step on the same model, and catch speed.
+    """Cost of a bare MuJoCo step and of a controlled step on the same model, catch speed against the
+    physics limit (bare_realtime_factor: simulated s per wall s of bare steps), and how eval scales with
+    two workers (--eval-n throws with 2 workers against 1).
 
     The machine's load changes while the bench runs, so a bare step is timed next to each controlled
     episode and each ratio is taken against its own bare step; the figures are medians over --repeat.
@@ -231,12 +242,15 @@ def cmd_bench(a) -> tuple[dict, int]:
     simulate(BENCH_THROW)
     whole = time.perf_counter() - t0
     sim = median(lambda r: r["sim"])
+    speedup = _eval_seconds(a.eval_n, 1) / _eval_seconds(a.eval_n, 2) if a.eval_n else None
     return {"bare_step_us": round(median(lambda r: r["bare"]) * 1e6, 2),
             "controlled_step_us": round(median(lambda r: r["catch_step"]) * 1e6, 2),
             "step_ratio": round(median(lambda r: r["catch_step"] / r["bare"]), 3),
             "walking_step_us": round(median(lambda r: r["walk_step"]) * 1e6, 2),
             "walking_step_ratio": round(median(lambda r: r["walk_step"] / r["bare"]), 3),
             "realtime_factor": round(sim / median(lambda r: r["wall"]), 1),
+            "bare_realtime_factor": round(model.opt.timestep / median(lambda r: r["bare"]), 1),
+            "eval_jobs2_speedup": None if speedup is None else round(speedup, 2),
             "catch_seconds_simulated": sim, "catch_wall_seconds": round(whole, 4),
             "generate_seconds": None, "outcome": runs[-1]["outcome"]}, 0
 
