@@ -71,7 +71,7 @@ class Stepping:
         return (self.target_yaw - yaw + math.pi) % (2 * math.pi) - math.pi, to_go
 
     def walk_state(self, data: mujoco.MjData, command) -> dict | None:
-        """Advance the stance/swing machine; returns the walking targets {"v": (2,) m/s, "yaw": rad} while
+        """Advance the stance/swing machine; returns the walking targets {"v": (vx, vy) m/s, "yaw": rad} while
         the character steps, None while it stands. Steps start when a walk is asked or when the COM's
         capture point leaves the feet (balance recovery), and end on landing once there is no need."""
         kin, st, gait = self.kin, self.stepper, self.gait
@@ -91,13 +91,14 @@ class Stepping:
         else:
             need_walk = turning or to_go > gait.stop_radius
         need_balance = not self.feet.inside(data, self.balance.capture_point(), margin=gait.balance_margin)
-        v_des = np.array([gx * gait.speed_gain, gy * gait.speed_gain])
-        n = math.sqrt(v_des @ v_des)
+        vdx, vdy = gx * gait.speed_gain, gy * gait.speed_gain
+        n = math.sqrt(vdx * vdx + vdy * vdy)
         top = gait.speed if command.speed is None else min(gait.speed, command.speed)
         if n > top:
-            v_des *= top / n
-        if self.turn_phase and turning:
-            v_des *= gait.turn_walk         # turning on the spot: the position is put right after the turn
+            vdx, vdy = vdx * (top / n), vdy * (top / n)
+        if self.turn_phase and turning:     # turning on the spot: the position is put right after the turn
+            vdx, vdy = vdx * gait.turn_walk, vdy * gait.turn_walk
+        v_des = (vdx, vdy)
         lead = gait.turn_per_step
         walking = {"v": v_des, "yaw": yaw + min(max(yaw_err, -lead), lead)}
         if st.state == "double":
@@ -116,7 +117,7 @@ class Stepping:
         return walking
 
     def first_step(self, data: mujoco.MjData, command, walking: dict, need_walk: bool, need_balance: bool,
-                   v_des: np.ndarray, speed: float) -> dict | None:
+                   v_des: tuple[float, float], speed: float) -> dict | None:
         """From double stance: the commanded step once, or a step toward the walk's velocity (or the COM's,
         to recover balance) with the leg on the side to go; None (stand on) if neither is needed."""
         st, t = self.stepper, data.time
@@ -129,7 +130,7 @@ class Stepping:
         if not (need_walk or need_balance):
             return None
         yaw = self.balance.heading(data)
-        ux, uy = v_des.tolist() if need_walk else self.kin.com_vel.tolist()[:2]
+        ux, uy = v_des if need_walk else self.kin.com_vel.tolist()[:2]
         left = math.cos(yaw) * ux + math.sin(yaw) * uy      # the velocity's part toward the left
         stance = "R" if left > self.gait.lead_aside else "L"   # step first with the leg on the side to go
         st.start(t, stance, data.xpos[self.layout.foot[OTHER[stance]]], first=speed < FROM_REST)
@@ -147,7 +148,7 @@ class Stepping:
         q_des[free] = kin.q[free]
         target_h = self.balance.standing_com_height or STANDING_COM[2]
         (cx, cy, cz), (vx, vy, vz) = kin.com.tolist(), kin.com_vel.tolist()
-        vdx, vdy = walking["v"].tolist()
+        vdx, vdy = walking["v"]
         fx, fy = gait.com_kd * (vdx - vx), gait.com_kd * (vdy - vy)
         fz = gait.com_kp * (target_h - cz) - gait.vertical_damping * gait.com_kd * vz
         # the weight rides on the stance leg like an inverted pendulum: along the line from ankle to COM
