@@ -66,19 +66,31 @@ class Kinematics:
         self.jnt6 = rows6(layout.jnt)
         # the whole-body COM (the pelvis's subtree COM) for every hinge, then each hinge's subtree COM
         self.com_sub6 = np.stack([rows6(np.full(len(layout.jnt), layout.pelvis)), rows6(layout.jnt_body)])
+        self._data = None                                # the MjData whose arrays ``_views`` holds
+        self._axis6, self._anchor6 = np.empty((6, len(layout.jnt))), np.empty((6, len(layout.jnt)))
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Keep views of the arrays of ``data`` that ``update`` reads (MjData's arrays do not move)."""
+        self._data = data
+        self._views = (data.xaxis, data.xanchor, data.xaxis.ravel(), data.xanchor.ravel(),
+                       data.subtree_com, data.subtree_com.ravel(), data.subtree_linvel, data.qpos, data.qvel)
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
+        """Read this tick's quantities (see the class docstring) from ``data``; returns self."""
         L = self.layout
-        self.axis = data.xaxis[L.jnt_rows].copy()
-        self.anchor = data.xanchor[L.jnt_rows].copy()
-        self._axis6 = data.xaxis.ravel().take(self.jnt6)
-        self._anchor6 = data.xanchor.ravel().take(self.jnt6)
+        if data is not self._data:
+            self._bind(data)
+        xaxis, xanchor, xaxis_flat, xanchor_flat, subtree_com, com_flat, subtree_linvel, qpos, qvel = self._views
+        self.axis = xaxis[L.jnt_rows].copy()
+        self.anchor = xanchor[L.jnt_rows].copy()
+        xaxis_flat.take(self.jnt6, out=self._axis6)
+        xanchor_flat.take(self.jnt6, out=self._anchor6)
         mujoco.mj_subtreeVel(self.model, data)
-        self.com = data.subtree_com[L.pelvis].copy()
-        self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        self.lever_com, self.lever_sub = self.levers6(data.subtree_com.ravel().take(self.com_sub6))
-        self.q = data.qpos[L.qpos_rows].copy()
-        self.qd = data.qvel[L.dof_rows].copy()
+        self.com = subtree_com[L.pelvis].copy()
+        self.com_vel = subtree_linvel[L.pelvis].copy()
+        self.lever_com, self.lever_sub = self.levers6(com_flat.take(self.com_sub6))
+        self.q = qpos[L.qpos_rows].copy()
+        self.qd = qvel[L.dof_rows].copy()
         return self
 
     def levers(self, point: np.ndarray) -> np.ndarray:

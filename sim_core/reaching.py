@@ -15,6 +15,7 @@ from .model import SIDES, Layout
 
 FOREARM_SAMPLES = np.linspace(0.0, 1.0, 5)[:, None]   # where along the forearm, elbow (0) to wrist (1), its
                                                      # clearance from the torso is checked
+SAMPLES = FOREARM_SAMPLES[:, 0].tolist()
 CLEAR_SLACK = 1e-9   # m, what ``Reaching.surely_clear`` adds to the margin for its own rounding
 
 
@@ -34,6 +35,7 @@ class Reaching:
         self.forearm_radius = float(model.geom_size[model.geom("forearm.L").id, 0])        # m
         self.torso_geom = model.geom("torso").id
         self.torso_half = model.geom_size[self.torso_geom].copy()                          # (3,) m
+        self.torso_half_list = self.torso_half.tolist()
         self.arm_chain = {s: ctl.hinge_mask(layout, layout.arm[s][:4]) for s in SIDES}   # shoulder and elbow
         waist = ctl.hinge_mask(layout, layout.waist)
         self.hand_mask = {s: ctl.hinge_mask(layout, layout.arm[s]) + self.reach["waist_share"] * waist
@@ -61,7 +63,8 @@ class Reaching:
         if norm > reach["max_hand_force"]:
             f *= reach["max_hand_force"] / norm
         tau += (kin.levers(palm) @ f) * self.hand_mask[side]
-        tau += self.torso_clearance(data, side)
+        if not self.surely_clear(data, side, reach["clear_margin"]):
+            tau += self.torso_clearance(data, side)
         if hand.normal is not None:
             tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.twist[side]
 
@@ -82,10 +85,8 @@ class Reaching:
         (its nearest of five points from elbow to wrist), a force of ``clear_kp`` N/m times the shortfall
         pushes that point straight away from the box. The hand force steers only the palm, and a palm
         rising in front of the chest would otherwise swing its elbow in through the torso. Returns 0.0 when
-        the forearm is clear."""
+        the forearm is clear (``add_reach`` skips it when ``surely_clear``)."""
         reach = self.reach
-        if self.surely_clear(data, side, reach["clear_margin"]):
-            return 0.0
         elbow, wrist = data.xpos[self.forearm[side]], data.xpos[self.layout.hand[side]]
         points = elbow + FOREARM_SAMPLES * (wrist - elbow)                             # (5, 3) m
         frame = data.geom_xmat[self.torso_geom].reshape(3, 3)
@@ -111,16 +112,18 @@ class Reaching:
         CLEAR_SLACK) at all of its FOREARM_SAMPLES points, judged cheaply from below: a point's gap to the
         box is at least its largest per-axis excess in the box frame less the forearm radius. When this is
         True ``torso_clearance`` gives 0.0 (the forearm is clear most of the time)."""
-        r = data.geom_xmat[self.torso_geom].tolist()                                # row-major (3, 3)
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = data.geom_xmat[self.torso_geom].tolist()    # row-major (3, 3)
         cx, cy, cz = data.geom_xpos[self.torso_geom].tolist()
-        ex, ey, ez = (a - c for a, c in zip(data.xpos[self.forearm[side]].tolist(), (cx, cy, cz)))
-        wx, wy, wz = (a - c for a, c in zip(data.xpos[self.layout.hand[side]].tolist(), (cx, cy, cz)))
-        elbow = [ex * r[i] + ey * r[3 + i] + ez * r[6 + i] for i in range(3)]      # box frame, m
-        wrist = [wx * r[i] + wy * r[3 + i] + wz * r[6 + i] for i in range(3)]
-        half = self.torso_half.tolist()
+        ex, ey, ez = data.xpos[self.forearm[side]].tolist()
+        wx, wy, wz = data.xpos[self.layout.hand[side]].tolist()
+        ex, ey, ez, wx, wy, wz = ex - cx, ey - cy, ez - cz, wx - cx, wy - cy, wz - cz
+        e0, e1, e2 = ex * r0 + ey * r3 + ez * r6, ex * r1 + ey * r4 + ez * r7, ex * r2 + ey * r5 + ez * r8
+        w0, w1, w2 = wx * r0 + wy * r3 + wz * r6, wx * r1 + wy * r4 + wz * r7, wx * r2 + wy * r5 + wz * r8
+        d0, d1, d2 = w0 - e0, w1 - e1, w2 - e2                                     # box frame, m
+        h0, h1, h2 = self.torso_half_list
         least = margin + self.forearm_radius + CLEAR_SLACK
-        for s in FOREARM_SAMPLES[:, 0].tolist():
-            if max(abs(e + s * (w - e)) - h for e, w, h in zip(elbow, wrist, half)) <= least:
+        for s in SAMPLES:
+            if abs(e0 + s * d0) - h0 <= least and abs(e1 + s * d1) - h1 <= least and abs(e2 + s * d2) - h2 <= least:
                 return False
         return True
 

@@ -151,6 +151,7 @@ class Simulation:
         self._bad = as_rows(np.array(list(BAD_STATE), int))           # the BAD_STATE rows of it
         d = self.data                                                 # live views read at every tick
         self._xfrc, self._qfrc, self._actuator_force = d.xfrc_applied, d.qfrc_applied, d.actuator_force
+        self._state = (d.qpos, d.qvel, d.qacc)
 
     def run(self, episode, fps: float | None = None) -> None:
         """Step until ``episode.finished``, recording an output frame at the step nearest each multiple of
@@ -250,10 +251,11 @@ class Simulation:
             return self.restore(step, what)
         if not (final or step % CONTROL_EVERY == 0):
             return False
-        if not math.isfinite(float(d.qpos @ d.qpos) + float(d.qvel @ d.qvel) + float(d.qacc @ d.qacc)):
+        q, v, a = self._state
+        if not math.isfinite(float(q @ q) + float(v @ v) + float(a @ a)):
             return self.restore(step, "the state became non-finite")
         qpos, qvel, _ = self._sound
-        qpos[:], qvel[:] = d.qpos, d.qvel
+        qpos[:], qvel[:] = q, v
         self._sound = (qpos, qvel, d.time)
         return False
 
