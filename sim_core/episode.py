@@ -330,13 +330,20 @@ def phase_gains(gains: dict) -> dict:
 
 
 def _norm(v: np.ndarray) -> float:
-    """Euclidean length of a small vector: np.linalg.norm's sqrt(v . v), without its overhead."""
-    return math.sqrt(float(v @ v))
+    """Euclidean length of a small vector: np.linalg.norm's sqrt(v . v), in plain floats (numpy's dot of
+    a few numbers sums their products in order, as here)."""
+    total = 0.0
+    for x in v.tolist():
+        total += x * x
+    return math.sqrt(total)
 
 
 def _dist(a: np.ndarray, b: np.ndarray) -> float:
-    """Euclidean distance of two small vectors (m)."""
-    return _norm(a - b)
+    """Euclidean distance of two small vectors (m), in plain floats (``_norm``)."""
+    total = 0.0
+    for x, y in zip(np.asarray(a, float).tolist(), np.asarray(b, float).tolist()):
+        total += (x - y) * (x - y)
+    return math.sqrt(total)
 
 
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,

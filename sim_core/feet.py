@@ -74,15 +74,17 @@ class Feet:
 
     def box(self, data: mujoco.MjData) -> tuple[float, float, float, float]:
         """(x_min, y_min, x_max, y_max) m: the horizontal box around both soles' corners."""
-        xs, ys = [], []
+        xmat, xpos = data.geom_xmat, data.geom_xpos
+        x0 = y0 = math.inf
+        x1 = y1 = -math.inf
         for g, (hx, hy) in zip(self.geoms, self.sole_half):
-            r = data.geom_xmat[g].tolist()
-            cx, cy, _ = data.geom_xpos[g].tolist()
-            dx = abs(r[0] * hx) + abs(r[1] * hy)           # a box's corners reach this far from its centre
-            dy = abs(r[3] * hx) + abs(r[4] * hy)
-            xs += (cx - dx, cx + dx)
-            ys += (cy - dy, cy + dy)
-        return min(xs), min(ys), max(xs), max(ys)
+            r0, r1, _, r3, r4, _, _, _, _ = xmat[g].tolist()
+            cx, cy, _ = xpos[g].tolist()
+            dx = abs(r0 * hx) + abs(r1 * hy)               # a box's corners reach this far from its centre
+            dy = abs(r3 * hx) + abs(r4 * hy)
+            x0, x1 = (cx - dx if cx - dx < x0 else x0), (cx + dx if cx + dx > x1 else x1)
+            y0, y1 = (cy - dy if cy - dy < y0 else y0), (cy + dy if cy + dy > y1 else y1)
+        return x0, y0, x1, y1
 
     def inside(self, data: mujoco.MjData, point, margin: float) -> bool:
         """Whether ``point`` (2,) m lies within the box around both soles' corners grown by ``margin`` m

@@ -246,7 +246,7 @@ class Simulation:
         or qacc. If so, notes when and why and puts the data back to the last state checked sound (the
         last tick's)."""
         d = self.data
-        if self._counts[self._bad].any():
+        if any(self._counts[self._bad].tolist()):                    # plain ints: cheaper than ndarray.any
             what = next(words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number)
             return self.restore(step, what)
         if not (final or step % CONTROL_EVERY == 0):
