@@ -25,7 +25,7 @@ from .policy import load_policy
 from .throws import TIERS, ThrowSpec
 from .walking import LONGEST, evaluate_walks, push_survey, walk_to
 
-MAX_JOBS = 64   # worker processes of eval
+MAX_JOBS = 64   # worker processes of eval and walk --random
 
 
 def log(msg: str) -> None:
@@ -155,6 +155,7 @@ def add_walk(sub) -> None:
     w.add_argument("--with-heading", action="store_true", help="with --random: ask for random headings too")
     w.add_argument("--episodes", action="store_true", help="with --random: list every walk")
     w.add_argument("--seed", type=whole_number(), default=0, help="seed of the --random targets")
+    w.add_argument("--jobs", type=whole_number(1, MAX_JOBS), default=1, help="with --random: worker processes")
     w.add_argument("--out", help="save the walk as .npz")
     w.set_defaults(run=cmd_walk)
 
@@ -164,7 +165,7 @@ def cmd_walk(a) -> tuple[dict, int]:
     if a.random is not None:
         if a.to is not None or a.heading is not None or a.out:
             raise UsageError("give --to X Y (with --heading, --out) or --random N (with --with-heading), not both")
-        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading)
+        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading, jobs=a.jobs)
         if not a.episodes:
             out.pop("episodes")
         return out, 0

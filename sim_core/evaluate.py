@@ -40,12 +40,19 @@ def evaluate(n: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig()
     """Run ``n`` suite throws and summarise them as the ``eval --json`` object of the design sketch.
     ``gains`` replaces the gains file (for tuning)."""
     jobs_args = [(seed, i, tuple(tiers), config, gains) for i in range(n)]
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            episodes = list(_progress(pool.map(run_one, jobs_args), n, progress))
-    else:
-        episodes = list(_progress(map(run_one, jobs_args), n, progress))
+    episodes = list(_progress(map_jobs(run_one, jobs_args, jobs), n, progress))
     return summarise(episodes)
+
+
+def map_jobs(fn, items: list, jobs: int = 1):
+    """``fn`` over ``items``, yielding the results in order, from ``jobs`` worker processes (1: this one).
+    ``fn`` and the items must be picklable; each result depends only on its item, so the number of
+    workers changes no result."""
+    if jobs <= 1:
+        yield from map(fn, items)
+        return
+    with ProcessPoolExecutor(jobs) as pool:
+        yield from pool.map(fn, items)
 
 
 def _progress(it, n, progress):

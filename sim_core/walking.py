@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from . import __version__
+from .evaluate import map_jobs
 from .model import BODY_NAMES, BallSpec, rest_frames
 from .result import EpisodeResult
 from .simulation import CONTROL_EVERY, Simulation, park_ball
@@ -169,13 +170,22 @@ def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float 
     return out
 
 
-def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False) -> dict:
+def walk_diagnostics(job: tuple) -> dict:
+    """The diagnostics of ``walk_to(target, heading, **options)`` for ``job`` = (target, heading, options):
+    a picklable job for worker processes (``evaluate.map_jobs``)."""
+    target, heading, options = job
+    return walk_to(target, heading, **options).diagnostics
+
+
+def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False,
+                   jobs: int = 1) -> dict:
     """Walk to ``n`` random targets: success and fall rates, position error, time to arrive, stance slip,
-    external force and torque use."""
+    external force and torque use. ``jobs``: worker processes (the same result)."""
     rng = np.random.default_rng(seed)
+    targets = random_targets(rng, n, with_heading=with_heading)
+    walks = map_jobs(walk_diagnostics, [(target, heading, {"gains": gains}) for target, heading in targets], jobs)
     rows = []
-    for target, heading in random_targets(rng, n, with_heading=with_heading):
-        d = walk_to(target, heading, gains=gains).diagnostics
+    for (target, heading), d in zip(targets, walks):
         ok = (not d["fell"] and d["time_to_arrive"] is not None and d["position_error"] <= ARRIVED
               and (heading is None or d["heading_error_deg"] <= 15.0))
         rows.append({**d, "target": target.round(3).tolist(), "heading": heading, "ok": ok})
@@ -198,11 +208,13 @@ def catch_walk_targets(rng: np.random.Generator, n: int) -> list[np.ndarray]:
     return [np.array([s * rng.uniform(0.4, 1.2), -0.09 + rng.uniform(-0.5, 0.5)]) for s in side]
 
 
-def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float = 3.0) -> dict:
+def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float = 3.0, jobs: int = 1) -> dict:
     """Hurried walks to ``n`` catch standing points (``catch_walk_targets``): how many come NEAR their
-    target, how soon (s) and how far they stray after (m), and the falls."""
+    target, how soon (s) and how far they stray after (m), and the falls. ``jobs``: worker processes (the
+    same result)."""
     rng = np.random.default_rng(seed)
-    rows = [walk_to(t, max_time=max_time, gains=gains, hurry=True).diagnostics for t in catch_walk_targets(rng, n)]
+    options = {"max_time": max_time, "gains": gains, "hurry": True}
+    rows = list(map_jobs(walk_diagnostics, [(t, None, options) for t in catch_walk_targets(rng, n)], jobs))
     near = [r["time_near"] for r in rows if r["time_near"] is not None]
     return {"n": n, "seed": seed, "near_rate": len(near) / n,
             "fall_rate": float(np.mean([r["fell"] for r in rows])),

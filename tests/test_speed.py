@@ -12,6 +12,7 @@ from sim_core.evaluate import evaluate
 from sim_core.model import BallSpec, Layout, load_model
 from sim_core.reaching import FOREARM_SAMPLES
 from sim_core.skills import WholeBody
+from sim_core.walking import evaluate_hurry, evaluate_walks
 
 BENCH_FIELDS = ("bare_step_us", "controlled_step_us", "step_ratio", "walking_step_ratio", "realtime_factor",
                 "bare_realtime_factor", "eval_jobs2_speedup")
@@ -24,6 +25,17 @@ def _without_wall(summary: dict) -> dict:
 def test_eval_with_two_workers_gives_the_json_of_one():
     one, two = evaluate(4, 777, jobs=1), evaluate(4, 777, jobs=2)
     assert json.dumps(_without_wall(one), sort_keys=True) == json.dumps(_without_wall(two), sort_keys=True)
+
+
+def _without_wall_episodes(out: dict) -> dict:
+    return {**out, "episodes": [{k: v for k, v in e.items() if k != "wall_seconds"} for e in out["episodes"]]}
+
+
+def test_walk_evaluations_with_two_workers_give_the_results_of_one():
+    one, two = evaluate_walks(2, 5, with_heading=True, jobs=1), evaluate_walks(2, 5, with_heading=True, jobs=2)
+    assert _without_wall_episodes(one) == _without_wall_episodes(two)
+    one, two = evaluate_hurry(2, 6, max_time=1.0, jobs=1), evaluate_hurry(2, 6, max_time=1.0, jobs=2)
+    assert _without_wall_episodes(one) == _without_wall_episodes(two)
 
 
 def test_a_model_is_a_fresh_copy_each_time():

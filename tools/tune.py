@@ -100,9 +100,9 @@ def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> 
 
 def run_trial(objective: str, a, tiers, gains: dict) -> dict:
     if objective == "hurry":
-        return evaluate_hurry(a.n, a.seed, gains=gains)
+        return evaluate_hurry(a.n, a.seed, gains=gains, jobs=a.jobs)
     if objective in ("walk", "heading"):
-        return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading")
+        return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading", jobs=a.jobs)
     # the fixed schedule: the gains and thresholds it tunes are the baseline the learned policy is measured against
     return evaluate(a.n, a.seed, tiers, CatchConfig(schedule="fixed", hold=a.hold), gains=gains, jobs=a.jobs)
 
@@ -136,7 +136,7 @@ def main(argv=None) -> int:
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--n", type=int, default=30, help="throws per trial")
     p.add_argument("--seed", type=int, default=1000, help="training suite seed (use 1000 and up)")
-    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--jobs", type=int, default=1, help="worker processes of each trial's evaluation (the same result)")
     p.add_argument("--slip-weight", type=float, default=0.0,
                    help="catch and contact: score lost per metre of mean stance-foot slip beyond 1 cm")
     p.add_argument("--hold", type=float, default=CatchConfig.hold,
