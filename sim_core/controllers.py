@@ -68,6 +68,8 @@ class Kinematics:
         self.com_sub6 = np.stack([rows6(np.full(len(layout.jnt), layout.pelvis)), rows6(layout.jnt_body)])
         self._data = None                                # the MjData whose arrays ``_views`` holds
         self._axis6, self._anchor6 = np.empty((6, len(layout.jnt))), np.empty((6, len(layout.jnt)))
+        self._axis_1, self._axis_2 = self._axis6[1:4], self._axis6[2:5]   # its windows, views kept
+        self._point6 = np.empty((6, 1))                  # one point as [x y z x y z] (``levers``)
 
     def _bind(self, data: mujoco.MjData) -> None:
         """Keep views of the arrays of ``data`` that ``update`` reads (MjData's arrays do not move)."""
@@ -96,16 +98,21 @@ class Kinematics:
     def levers(self, point: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p - a_j) for a point ``point`` (3,) m, so that
         w_j . ((p - a_j) x F) = levers[j] . F."""
-        return self.levers6(np.array(np.asarray(point, float).tolist() * 2)[:, None])
+        point6 = self._point6
+        point6[:3, 0] = point
+        point6[3:, 0] = point
+        return self.levers6(point6)
 
     def levers6(self, points6: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
         [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
         numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
         round the same way."""
-        rel, axis = points6 - self._anchor6, self._axis6
-        lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
-        return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
+        rel = points6 - self._anchor6
+        if rel.ndim == 3:
+            lever = self._axis_1 * rel[:, 2:5] - self._axis_2 * rel[:, 1:4]
+            return tuple(m.T for m in lever)
+        return (self._axis_1 * rel[2:5] - self._axis_2 * rel[1:4]).T
 
     def lever_z(self, points_xy: np.ndarray) -> np.ndarray:
         """The z column (29,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``

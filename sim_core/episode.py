@@ -220,9 +220,11 @@ class Episode:
         """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its
         present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
         d, L = self.data, self.layout
-        vel = self.grasp.ball_velocity()
-        speed = _norm(vel)
-        gap = (d.site_xpos[L.palm[self.sides[0]]] - d.qpos[L.ball_qpos:L.ball_qpos + 3]) @ vel / max(speed, 1e-9)
+        vx, vy, vz = self.grasp.ball_velocity().tolist()
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        px, py, pz = d.site_xpos[L.palm[self.sides[0]]].tolist()
+        bx, by, bz = d.qpos[L.ball_qpos:L.ball_qpos + 3].tolist()
+        gap = ((px - bx) * vx + (py - by) * vy + (pz - bz) * vz) / max(speed, 1e-9)   # m, along the path
         return 0.0 <= gap - self.throw.ball.radius <= self.catch["meet_lead"] * speed
 
     def distances(self) -> tuple[float, float, float]:

@@ -56,13 +56,14 @@ class Reaching:
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
         kp, kd = hand.kp, hand.kd
-        f = np.array([kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
+        fx, fy, fz = (kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
             np.asarray(hand.pos, float).tolist(), palm.tolist(), np.asarray(hand.vel, float).tolist(),
-            self._vel6[3:].tolist())])                    # N, the virtual spring-damper at the palm
-        norm = math.sqrt(f @ f)
+            self._vel6[3:].tolist()))                     # N, the virtual spring-damper at the palm
+        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         if norm > reach["max_hand_force"]:
-            f *= reach["max_hand_force"] / norm
-        tau += (kin.levers(palm) @ f) * self.hand_mask[side]
+            scale = reach["max_hand_force"] / norm
+            fx, fy, fz = fx * scale, fy * scale, fz * scale
+        tau += (kin.levers(palm) @ np.array([fx, fy, fz])) * self.hand_mask[side]
         if not self.surely_clear(data, side, reach["clear_margin"]):
             tau += self.torso_clearance(data, side)
         if hand.normal is not None:
@@ -74,8 +75,9 @@ class Reaching:
         elbow's PD target in a reach. The virtual hand force alone folds the arm against its limits when a
         ball comes overhead (a Jacobian-transpose local minimum); this target unfolds it."""
         upper, lower = self.arm_lengths
-        gap = np.asarray(target, float) - data.xpos[self.upper_arm[side]]
-        d = math.sqrt(float(gap @ gap))
+        shoulder = data.xpos[self.upper_arm[side]].tolist()
+        gx, gy, gz = (t - s for t, s in zip(np.asarray(target, float).tolist(), shoulder))
+        d = math.sqrt(gx * gx + gy * gy + gz * gz)
         c = min(max((upper * upper + lower * lower - d * d) / (2.0 * upper * lower), -1.0), 1.0)
         return -(math.pi - math.acos(c))
 
