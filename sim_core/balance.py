@@ -31,6 +31,7 @@ class Balance:
             self.leg_of[layout.leg[side]] = i
         self.hip_xy = ctl.rows6(self.thighs[np.minimum(self.leg_of, 1)])[:2]     # see Kinematics.lever_z
         self._yaw = None                   # the pelvis heading of this tick (rad)
+        self._upright = np.zeros(4)        # the pelvis's target orientation (wxyz), rewritten per call
 
     def begin_tick(self, data: mujoco.MjData) -> None:
         """Read this tick's pelvis heading once."""
@@ -73,7 +74,8 @@ class Balance:
         """Virtual pelvis torque (3,) N m toward upright at heading ``yaw`` (the torque distribution's input);
         its vertical (turning) part is scaled by ``yaw_scale`` so a stance foot is not spun on the floor."""
         half = 0.5 * yaw
-        target = np.array([math.cos(half), 0.0, 0.0, math.sin(half)])
+        target = self._upright
+        target[0], target[3] = math.cos(half), math.sin(half)
         ex, ey, ez = ctl.orientation_error(target, data.xquat[self.layout.pelvis]).tolist()
         wx, wy, wz = data.cvel[self.layout.pelvis, :3].tolist()
         return np.array([kp * ex - kd * wx, kp * ey - kd * wy, (kp * ez - kd * wz) * yaw_scale])

@@ -49,21 +49,23 @@ class Feet:
             return self._frame
         sin = cos = 0.0
         for side in SIDES:
-            r = data.xmat[self.layout.foot[side]]
-            a = math.atan2(-float(r[1]), float(r[4]))
+            _, r1, _, _, r4, _, _, _, _ = data.xmat[self.layout.foot[side]].tolist()
+            a = math.atan2(-r1, r4)
             sin, cos = sin + math.sin(a), cos + math.cos(a)
         a = math.atan2(sin, cos)
         c, s = math.cos(a), math.sin(a)
-        us, vs = [], []
+        u0 = v0 = math.inf
+        u1 = v1 = -math.inf
         for g, (hx, hy) in zip(self.geoms, self.sole_half):
-            r = data.geom_xmat[g].tolist()
+            r0, r1, _, r3, r4, _, _, _, _ = data.geom_xmat[g].tolist()
             gx, gy, _ = data.geom_xpos[g].tolist()
             for sx in (-hx, hx):
                 for sy in (-hy, hy):
-                    x, y = gx + r[0] * sx + r[1] * sy, gy + r[3] * sx + r[4] * sy
-                    us.append(c * x + s * y)
-                    vs.append(-s * x + c * y)
-        frame = (a, c, s, min(us), min(vs), max(us), max(vs))
+                    x, y = gx + r0 * sx + r1 * sy, gy + r3 * sx + r4 * sy
+                    u, v = c * x + s * y, -s * x + c * y
+                    u0, u1 = (u if u < u0 else u0), (u if u > u1 else u1)
+                    v0, v1 = (v if v < v0 else v0), (v if v > v1 else v1)
+        frame = (a, c, s, u0, v0, u1, v1)
         if self._box is not None:          # inside a tick
             self._frame = frame
         return frame
