@@ -31,6 +31,7 @@ class Grasp:
         self.model, self.data, self.layout = sim.model, sim.data, sim.layout
         self.sides, self.mass, self.on_contact = sides, ball_mass, on_contact
         self.grip_force = GRIP_DECELERATION * ball_mass    # N
+        self.gravity = self.model.opt.gravity.tolist()     # (3,) m/s^2
         self.grasped = {}
         self.dropped = False
         self.contact_time = None
@@ -64,9 +65,9 @@ class Grasp:
                     if math.sqrt(float(rel @ rel)) < HOLD_SPEED:
                         self.held_at = t
                 if self.give is not None:
-                    palm = d.site_xpos[L.palm[next(iter(self.grasped))]]
-                    gap = palm - self.give.start
-                    self.hand_travel = max(self.hand_travel, math.sqrt(float(gap @ gap)))
+                    palm = d.site_xpos[L.palm[next(iter(self.grasped))]].tolist()
+                    gx, gy, gz = (p - s for p, s in zip(palm, self.give.start.tolist()))
+                    self.hand_travel = max(self.hand_travel, math.sqrt(gx * gx + gy * gy + gz * gz))
 
     def touching(self, geom: int, pairs: list) -> bool:
         """Whether the ball and ``geom`` are in contact, among this step's contacts ``pairs`` ([geom, geom]
@@ -108,8 +109,8 @@ class Grasp:
     def ball_force(self) -> float:
         """|F| N of everything but gravity acting on the ball (the hands, through contact and grasp)."""
         dof = self.layout.ball_dof
-        acc = self.data.qacc[dof:dof + 3] - self.model.opt.gravity
-        return self.mass * math.sqrt(float(acc @ acc))
+        ax, ay, az = (a - g for a, g in zip(self.data.qacc[dof:dof + 3].tolist(), self.gravity))
+        return self.mass * math.sqrt(ax * ax + ay * ay + az * az)
 
     def body_velocity(self, body: int, point: np.ndarray) -> np.ndarray:
         """World velocity (3,) m/s of ``point`` moving with ``body``."""
