@@ -188,15 +188,17 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
         return moves
     moves += [("lunge", shift * lateral, REACH, 0.0, LUNGE_READY) for shift in LUNGE_SHIFTS]
     moves.append(("lunge", LUNGE_SHIFTS[-1] * lateral, LEAN_REACH, LEAN_BEHIND, LUNGE_READY))
-    moves += [("walk", d, REACH, 0.0, walk_start + length / walk_speed) for d, length in walk_shifts(float(lateral[0]))]
+    walks = walk_shifts(float(lateral[0]), tuple(WALK_LATERAL), tuple(WALK_DEPTH))
+    moves += [("walk", d, REACH, 0.0, walk_start + length / walk_speed) for d, length in walks]
     return moves
 
 
 @functools.lru_cache(maxsize=4)
-def walk_shifts(lateral_x: float) -> tuple[tuple[np.ndarray, float], ...]:
-    """The standing points a walk may go to, toward the side ``lateral_x`` (+1 or -1, along X): (body
-    shift (3,) m, its horizontal length m), the nearest first. Shared between plans: read only."""
-    walks = [np.array([x * lateral_x, y, 0.0]) for x in WALK_LATERAL for y in WALK_DEPTH]
+def walk_shifts(lateral_x: float, aside: tuple, depth: tuple) -> tuple[tuple[np.ndarray, float], ...]:
+    """The standing points a walk may go to, ``aside`` m toward the side ``lateral_x`` (+1 or -1, along X)
+    by ``depth`` m along Y (WALK_LATERAL, WALK_DEPTH): (body shift (3,) m, its horizontal length m), the
+    nearest first. Shared between plans: read only."""
+    walks = [np.array([x * lateral_x, y, 0.0]) for x in aside for y in depth]
     walks.sort(key=lambda d: float(np.hypot(d[0], d[1])))
     for d in walks:
         d.flags.writeable = False
