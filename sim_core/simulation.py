@@ -226,13 +226,13 @@ class Simulation:
         """Honesty bookkeeping: external forces on the character (must stay 0; the test push left out)
         and the largest share of a torque limit used."""
         xfrc_applied, qfrc_applied = self._xfrc, self._qfrc
-        if self.push is not None or xfrc_applied.any() or qfrc_applied.any():
+        if self.push is not None or np.count_nonzero(xfrc_applied) or np.count_nonzero(qfrc_applied):
             xfrc = xfrc_applied[self.layout.bodies]
             if self.push is not None:
                 xfrc[list(self.layout.bodies).index(self.torso)] = 0.0
             external = max(float(np.abs(xfrc).max()), float(np.abs(qfrc_applied).max()))
             self.max_external = max(self.max_external, external)
-        fraction = float((np.abs(self._actuator_force) * self.inverse_limit).max())
+        fraction = float(np.maximum.reduce(np.abs(self._actuator_force) * self.inverse_limit))
         self.max_torque_fraction = max(self.max_torque_fraction, fraction)
 
     def apply_push(self) -> None:
