@@ -40,11 +40,6 @@ def hinge_mask(layout: Layout, hinges) -> np.ndarray:
     return m
 
 
-def cross3(a, b) -> np.ndarray:
-    """Cross product of two 3-vectors (3,), without np.cross's overhead."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 class Kinematics:
     """The per-tick quantities the controllers need, read once from ``data`` after kinematics are current.
 
