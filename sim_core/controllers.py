@@ -40,11 +40,6 @@ def hinge_mask(layout: Layout, hinges) -> np.ndarray:
     return m
 
 
-def cross3(a, b) -> np.ndarray:
-    """Cross product of two 3-vectors (3,), without np.cross's overhead."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
 class Kinematics:
     """The per-tick quantities the controllers need, read once from ``data`` after kinematics are current.
 
@@ -66,34 +61,53 @@ class Kinematics:
         self.jnt6 = rows6(layout.jnt)
         # the whole-body COM (the pelvis's subtree COM) for every hinge, then each hinge's subtree COM
         self.com_sub6 = np.stack([rows6(np.full(len(layout.jnt), layout.pelvis)), rows6(layout.jnt_body)])
+        self._data = None                                # the MjData whose arrays ``_views`` holds
+        self._axis6, self._anchor6 = np.empty((6, len(layout.jnt))), np.empty((6, len(layout.jnt)))
+        self._axis_1, self._axis_2 = self._axis6[1:4], self._axis6[2:5]   # its windows, views kept
+        self._point6 = np.empty((6, 1))                  # one point as [x y z x y z] (``levers``)
+
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Keep views of the arrays of ``data`` that ``update`` reads (MjData's arrays do not move)."""
+        self._data = data
+        self._views = (data.xaxis, data.xanchor, data.xaxis.ravel(), data.xanchor.ravel(),
+                       data.subtree_com, data.subtree_com.ravel(), data.subtree_linvel, data.qpos, data.qvel)
 
     def update(self, data: mujoco.MjData) -> "Kinematics":
+        """Read this tick's quantities (see the class docstring) from ``data``; returns self."""
         L = self.layout
-        self.axis = data.xaxis[L.jnt_rows].copy()
-        self.anchor = data.xanchor[L.jnt_rows].copy()
-        self._axis6 = data.xaxis.ravel().take(self.jnt6)
-        self._anchor6 = data.xanchor.ravel().take(self.jnt6)
+        if data is not self._data:
+            self._bind(data)
+        xaxis, xanchor, xaxis_flat, xanchor_flat, subtree_com, com_flat, subtree_linvel, qpos, qvel = self._views
+        self.axis = xaxis[L.jnt_rows].copy()
+        self.anchor = xanchor[L.jnt_rows].copy()
+        xaxis_flat.take(self.jnt6, out=self._axis6)
+        xanchor_flat.take(self.jnt6, out=self._anchor6)
         mujoco.mj_subtreeVel(self.model, data)
-        self.com = data.subtree_com[L.pelvis].copy()
-        self.com_vel = data.subtree_linvel[L.pelvis].copy()
-        self.lever_com, self.lever_sub = self.levers6(data.subtree_com.ravel().take(self.com_sub6))
-        self.q = data.qpos[L.qpos_rows].copy()
-        self.qd = data.qvel[L.dof_rows].copy()
+        self.com = subtree_com[L.pelvis].copy()
+        self.com_vel = subtree_linvel[L.pelvis].copy()
+        self.lever_com, self.lever_sub = self.levers6(com_flat.take(self.com_sub6))
+        self.q = qpos[L.qpos_rows].copy()
+        self.qd = qvel[L.dof_rows].copy()
         return self
 
     def levers(self, point: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p - a_j) for a point ``point`` (3,) m, so that
         w_j . ((p - a_j) x F) = levers[j] . F."""
-        return self.levers6(np.array(np.asarray(point, float).tolist() * 2)[:, None])
+        point6 = self._point6
+        point6[:3, 0] = point
+        point6[3:, 0] = point
+        return self.levers6(point6)
 
     def levers6(self, points6: np.ndarray) -> np.ndarray:
         """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
         [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
         numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
         round the same way."""
-        rel, axis = points6 - self._anchor6, self._axis6
-        lever = axis[1:4] * rel[..., 2:5, :] - axis[2:5] * rel[..., 1:4, :]
-        return tuple(m.T for m in lever) if lever.ndim == 3 else lever.T
+        rel = points6 - self._anchor6
+        if rel.ndim == 3:
+            lever = self._axis_1 * rel[:, 2:5] - self._axis_2 * rel[:, 1:4]
+            return tuple(m.T for m in lever)
+        return (self._axis_1 * rel[2:5] - self._axis_2 * rel[1:4]).T
 
     def lever_z(self, points_xy: np.ndarray) -> np.ndarray:
         """The z column (29,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``

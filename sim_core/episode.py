@@ -77,7 +77,7 @@ class Episode:
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
-        self.hand_bodies = np.array([L.hand[s] for s in self.sides], int)
+        self.hand_bodies = [L.hand[s] for s in self.sides]
 
     @property
     def contact_time(self) -> float | None:
@@ -99,8 +99,14 @@ class Episode:
             return self.data.time < self.contact_time + HOLD_WITHIN
         if not self.sides or self.grasp.dropped:
             return False
-        gap = self.data.xpos[self.hand_bodies] - self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
-        return bool(np.min(np.einsum("ij,ij->i", gap, gap)) < self.ends["watch_radius"] ** 2)
+        a, xpos = self.layout.ball_qpos, self.data.xpos
+        bx, by, bz = self.data.qpos[a:a + 3].tolist()
+        near = self.ends["watch_radius"] ** 2
+        for hand in self.hand_bodies:
+            x, y, z = xpos[hand].tolist()
+            if (x - bx) * (x - bx) + (y - by) * (y - by) + (z - bz) * (z - bz) < near:
+                return True
+        return False
 
     def finished(self, step: int) -> bool:
         """Whether the episode is over, decided at controller ticks: the time is up, the reward is known
@@ -221,9 +227,11 @@ class Episode:
         """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its
         present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
         d, L = self.data, self.layout
-        vel = self.grasp.ball_velocity()
-        speed = _norm(vel)
-        gap = (d.site_xpos[L.palm[self.sides[0]]] - d.qpos[L.ball_qpos:L.ball_qpos + 3]) @ vel / max(speed, 1e-9)
+        vx, vy, vz = self.grasp.ball_velocity().tolist()
+        speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        px, py, pz = d.site_xpos[L.palm[self.sides[0]]].tolist()
+        bx, by, bz = d.qpos[L.ball_qpos:L.ball_qpos + 3].tolist()
+        gap = ((px - bx) * vx + (py - by) * vy + (pz - bz) * vz) / max(speed, 1e-9)   # m, along the path
         return 0.0 <= gap - self.throw.ball.radius <= self.catch["meet_lead"] * speed
 
     def distances(self) -> tuple[float, float, float]:
@@ -331,13 +339,20 @@ def phase_gains(gains: dict) -> dict:
 
 
 def _norm(v: np.ndarray) -> float:
-    """Euclidean length of a small vector: np.linalg.norm's sqrt(v . v), without its overhead."""
-    return math.sqrt(float(v @ v))
+    """Euclidean length of a small vector: np.linalg.norm's sqrt(v . v), in plain floats (numpy's dot of
+    a few numbers sums their products in order, as here)."""
+    total = 0.0
+    for x in v.tolist():
+        total += x * x
+    return math.sqrt(total)
 
 
 def _dist(a: np.ndarray, b: np.ndarray) -> float:
-    """Euclidean distance of two small vectors (m)."""
-    return _norm(a - b)
+    """Euclidean distance of two small vectors (m), in plain floats (``_norm``)."""
+    total = 0.0
+    for x, y in zip(np.asarray(a, float).tolist(), np.asarray(b, float).tolist()):
+        total += (x - y) * (x - y)
+    return math.sqrt(total)
 
 
 def simulate(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, seed: int = 0,
