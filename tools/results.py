@@ -106,7 +106,7 @@ RUNS = (
         (("--seed", "13254"), ("--n", "5")), output="text"),
     Run("sweep", ("tools/blender_cli.py", "sweep", "--flight-time", "1.0", "--jobs", "2", "--out", "out/results"),
         (("--out", "out/results/quick"), ("--sideways", "0.2:1.4:3"), ("--height", "1:1.6:2")), cores=2),
-    Run("bench", ("-m", "sim_core", "bench", "--json", "--repeat", "3"), (("--repeat", "1"),)),
+    Run("bench", ("-m", "sim_core", "bench", "--json", "--repeat", "3"), (("--repeat", "1"), ("--eval-n", "4"))),
     Run("bench_blender", ("tools/blender_cli.py", "bench", "--json"), (("--batch-count", "0"),)),
 )
 BY_NAME = {r.name: r for r in RUNS}
@@ -455,7 +455,7 @@ def readme_rows(recs: dict) -> str:
         ["physics honesty", "largest external force on the character: 0 N in every episode",
          "`max_external_force` in every JSON", "[method](docs/method.md)"],
         ["speed", f"click to keys {bb['generate_seconds']:.2f} s; a catch at {b['realtime_factor']:.0f}x real time; "
-         f"a catch step {b['step_ratio']:.1f}x a bare `mj_step`", "`make bench`", "[results](docs/results.md)"],
+         f"a catch step {b['step_ratio']:.1f}x a bare `mj_step`", "`make bench`", "[speed](docs/speed.md)"],
     ]
     return table(rows)
 
