@@ -132,8 +132,8 @@ def main(argv=None) -> int:
     print(table(cols))
     diff = np.subtract(cols["trained policy"]["rewards"], cols["fixed schedule"]["rewards"])
     print(json.dumps({"seed": a.seed, "n": a.n, "policy": load_policy(a.policy).name,
-                      "reward_difference": {"mean": round(float(diff.mean()), 1),
-                                            "standard_error": round(float(diff.std(ddof=1) / np.sqrt(diff.size)), 1)},
+                      "reward_difference": {"mean": round(float(diff.mean()), 3),
+                                            "standard_error": round(float(diff.std(ddof=1) / np.sqrt(diff.size)), 3)},
                       **{k.split()[0]: {"caught": c["caught"], "fell": c["fell"],
                                         "mean_reward": round(c["mean_reward"], 1), "arrived": c["arrived"],
                                         "not_declined": c["not_declined"],
