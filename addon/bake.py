@@ -22,7 +22,7 @@ from mathutils import Matrix
 from ..sim_core.model import BODY_NAMES
 from ..sim_core.rotations import quat_to_matrix
 from . import keys
-from .keys import RESULT_PROPERTY, Take, check_result  # noqa: F401  (also used as bake.RESULT_PROPERTY, ...)
+from .keys import Take
 
 ROOT_BONE = BODY_NAMES[0]          # "pelvis": the bone with location keys
 

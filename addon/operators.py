@@ -11,7 +11,7 @@ import json
 
 import bpy
 
-from . import bake, preview, scene_setup, takes
+from . import bake, keys, preview, scene_setup, takes
 from .request import catch_request, catcher_frame_of, check_armature
 from .scene_setup import describe_error
 
@@ -85,7 +85,7 @@ def bake_request(context, armature, request, rig):
     unless it is None). ValueError before anything is made if the result cannot be baked."""
     from ..sim_core.episode import simulate
     result = simulate(request.throw, request.config, seed=request.seed)
-    bake.check_result(result)
+    keys.check_result(result)
     if rig is None:
         return bake.bake_take(armature, result, scene=context.scene), result
     from .retarget import apply
@@ -98,7 +98,7 @@ def bake_request(context, armature, request, rig):
 def retarget_warning(armature, take, rig) -> str:
     """A warning when a bone of the retargeted take ended up far from where the catch puts it, else ""."""
     from .retarget import apply
-    fit = json.loads(take.action[bake.RESULT_PROPERTY])["retarget"]
+    fit = json.loads(take.action[keys.RESULT_PROPERTY])["retarget"]
     if fit["max_joint_error"] <= apply.JOINT_ERROR_WARNING:
         return ""
     return (f"Bone '{fit['worst_bone']}' of '{armature.name}' ended up {fit['max_joint_error'] * 100:.0f} cm "

@@ -5,7 +5,7 @@ learned policy or the fixed thresholds), the policy file (empty = the bundled ri
 and the training options. ``catch_motion.train_policy`` trains with sim_core.train: run from the UI it is
 modal (one batch of episodes per timer tick, a progress bar in the panel and the status bar, Esc or the
 Cancel button stops it and writes nothing); run from a script (``execute``) it trains in one go. When it
-finishes it selects the new file. ``schedule_options(scene)`` gives the CatchConfig fields of the
+finishes it selects the new file. ``request.schedule_options(scene)`` gives the CatchConfig fields of the
 selector, checked (a bad policy file raises ValueError naming it).
 
 Own register()/unregister(); the add-on's register() calls them after the main panel (the sub-panel is a
@@ -20,7 +20,7 @@ import tempfile
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
-from .request import resolved_path, schedule_options  # noqa: F401  (the selector's CatchConfig fields)
+from .request import resolved_path
 from .scene_setup import describe_error
 
 PARENT_PANEL = "CATCH_MOTION_PT_catch"

@@ -8,7 +8,7 @@ import math
 import bpy
 from mathutils import Vector
 
-from . import bake
+from . import bake, keys
 from .request import check_armature, object_place, scene_fps
 from .scene_setup import CatchInputError, describe_error
 
@@ -56,7 +56,7 @@ class CATCH_MOTION_OT_walk_to_target(bpy.types.Operator):
             xy = walk_target(armature, target)
             heading = target_heading(armature, target) if self.face_target else None
             result = walk_to(xy, heading, fps=scene_fps(context.scene))
-            bake.check_result(result)
+            keys.check_result(result)
         except ValueError as e:
             self.report({'ERROR'}, describe_error(e))
             return {'CANCELLED'}

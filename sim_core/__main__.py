@@ -18,7 +18,8 @@ from .cli_args import (ArgumentParser, UsageError, add_config_args, add_throw_ar
                        config_from_args, finite_number, json_line, positive_number, throw_from_args,
                        whole_number)
 from .config import CatchConfig
-from .episode import Episode, simulate, standing_state
+from .episode import Episode, simulate
+from .simulation import standing_state
 from .evaluate import evaluate, print_progress
 from .model import BallSpec, load_model
 from .fingerprint import check as check_fingerprint, stale_message

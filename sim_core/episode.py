@@ -23,8 +23,9 @@ from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, pla
 from .policy import policy_schedule
 from .result import EpisodeResult
 from .reward import Arrival
-from .simulation import CONTROL_EVERY, NEVER, Simulation, park_ball, standing_state  # noqa: F401 (re-exported)
-from .skills import Command, HandTarget, load_gains
+from .simulation import CONTROL_EVERY, NEVER, Simulation
+from .command import Command, HandTarget
+from .skills import load_gains
 from .throws import ThrowSpec
 
 # The version of the episode and controller code (this file and sim_core's planner, skills, balance,

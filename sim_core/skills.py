@@ -20,7 +20,7 @@ import numpy as np
 from . import controllers as ctl
 from .balance import Balance
 from .body import body_facts
-from .command import Command, HandTarget  # noqa: F401 (HandTarget: the hands of a Command)
+from .command import Command
 from .feet import Feet
 from .model import RIGS, SIDES, Layout
 from .reaching import Reaching

@@ -22,7 +22,8 @@ from sim_core.locomotion import Gait, Stepper
 from sim_core.model import BODY_NAMES, BallSpec, Layout, load_model
 from sim_core.planner import choose_strategy, plan
 from sim_core.result import EpisodeResult
-from sim_core.skills import Command, HandTarget, WholeBody, load_gains
+from sim_core.command import Command, HandTarget
+from sim_core.skills import WholeBody, load_gains
 from sim_core.throws import ThrowError, ThrowSpec, standard_suite
 from sim_core.walking import walk_to
 
@@ -55,7 +56,7 @@ def test_stands_ten_seconds_with_feet_planted(capsys):
 def test_a_catcher_waits_in_a_ready_stance_feet_apart():
     """Catch episodes start in the ready stance (gains.toml [stand] ready_abduction_deg), the feet wider
     apart than in plain standing, so a sidestep can start sooner."""
-    from sim_core.episode import standing_state
+    from sim_core.simulation import standing_state
     model = load_model()
     layout = Layout(model)
     data = mujoco.MjData(model)

@@ -34,7 +34,7 @@ def test_train_policy_writes_and_selects_the_file(context, core, tmp_path):
     assert s.schedule == 'POLICY' and s.policy_path == str(tmp_path / "trained.npz")
     assert s.train_progress == 1.0 and "12/12 episodes" in s.train_status
     assert f"switching quantile {policy.quantile:g} (calibrated)" in s.train_status
-    from bl_ext.dev.catch_motion.addon.train_op import schedule_options
+    from bl_ext.dev.catch_motion.addon.request import schedule_options
     assert schedule_options(context.scene) == {"schedule": "policy", "policy": str(tmp_path / "trained.npz")}
 
 
@@ -48,15 +48,16 @@ def test_cancelled_training_writes_nothing(context, train_op, tmp_path):
     assert not bpy.ops.catch_motion.cancel_training.poll()     # nothing is running
 
 
-def test_bad_policy_file_is_an_error_not_a_fallback(context, train_op, tmp_path):
+def test_bad_policy_file_is_an_error_not_a_fallback(context, catch_addon, tmp_path):
+    request = importlib.import_module(ADDON_MODULE + ".addon.request")
     bad = tmp_path / "broken.npz"
     bad.write_bytes(b"not a policy")
     s = context.scene.catch_motion_policy
     s.schedule, s.policy_path = 'POLICY', str(bad)
     with pytest.raises(ValueError, match="broken.npz"):
-        train_op.schedule_options(context.scene)
+        request.schedule_options(context.scene)
     s.schedule = 'FIXED'                                  # the fixed schedule does not read the file
-    assert train_op.schedule_options(context.scene)["schedule"] == "fixed"
+    assert request.schedule_options(context.scene)["schedule"] == "fixed"
 
 
 def test_bad_output_path_is_reported(context, tmp_path):
