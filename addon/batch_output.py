@@ -33,7 +33,7 @@ import shutil
 import socket
 from pathlib import Path
 
-from ..sim_core.cli_args import json_safe
+from ..sim_core.cli_args import json_safe, probe_writable
 from .batch_jobs import BatchOptions, TakeJob
 
 STAGING_PREFIX = ".catch_motion_partial_"
@@ -44,9 +44,7 @@ def check_writable(folder: Path) -> None:
     folder = Path(folder)
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".catch_motion_write_test_{os.getpid()}"
-        probe.write_text("ok")
-        probe.unlink()
+        probe_writable(folder)
     except OSError as e:
         raise ValueError(f"cannot write to the output folder {str(folder)!r}: {e.strerror or e}") from None
 

@@ -194,6 +194,12 @@ def json_line(obj) -> str:
 
 # ---- output files ---------------------------------------------------------------------------------
 
+def probe_writable(folder) -> None:
+    """Write and remove a small file in ``folder`` (which must exist): OSError if that cannot be done."""
+    with tempfile.NamedTemporaryFile(dir=folder, prefix=".catch_motion_write_test_"):
+        pass
+
+
 def check_output_file(path, option: str = "--out") -> Path:
     """``path`` as a Path once it is certain a file can be written there (its folder exists and takes new
     files; it is not a folder itself). Nothing is left behind. UsageError naming ``option`` otherwise."""
@@ -208,8 +214,7 @@ def check_output_file(path, option: str = "--out") -> Path:
     if path.exists() and not os.access(path, os.W_OK):
         raise UsageError(f"{option} {path} exists and cannot be overwritten; choose another file")
     try:
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".catch_motion_write_test_"):
-            pass
+        probe_writable(folder)
     except OSError as e:
         raise UsageError(f"{option} {path}: cannot write in {folder} ({e.strerror or e}); "
                          "choose another folder") from None

@@ -146,7 +146,6 @@ class Simulation:
         self.diverged_at, self.diverged_reason = None, ""
         self.ticks = 0
         self._sound = (self.data.qpos.copy(), self.data.qvel.copy(), self.data.time)
-        self._warnings = [self.data.warning[w] for w in BAD_STATE]   # live views of MuJoCo's counters
         self._counts = self.data.warning.number                      # (mjNWARNING,) live view
         self._bad = as_rows(np.array(list(BAD_STATE), int))           # the BAD_STATE rows of it
         d = self.data                                                 # live views read at every tick
@@ -247,7 +246,7 @@ class Simulation:
         last tick's)."""
         d = self.data
         if any(self._counts[self._bad].tolist()):                    # plain ints: cheaper than ndarray.any
-            what = next(words for words, stat in zip(BAD_STATE.values(), self._warnings) if stat.number)
+            what = next(words for warning, words in BAD_STATE.items() if self._counts[warning])
             return self.restore(step, what)
         if not (final or step % CONTROL_EVERY == 0):
             return False
