@@ -23,7 +23,7 @@ from mathutils import Euler, Matrix, Quaternion, Vector
 
 from ...sim_core.model import BODY_NAMES, PARENT, load_model, skeleton
 from .. import bake, keys
-from . import solve
+from . import measure, solve
 
 LEFT = ("upper_arm.L", "thigh.L")
 RIGHT = ("upper_arm.R", "thigh.R")
@@ -56,18 +56,17 @@ def _rotation(m: Matrix) -> Matrix:
     return m.to_3x3().normalized()
 
 
-def catcher_frame(armature, bones: dict) -> Matrix:
-    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name.
-
-    From the rest pose and the object transform, then moved with the pelvis bone's parent as posed now
-    (call after a depsgraph update)."""
+def _axes(armature, bones: dict) -> Matrix:
+    """3x3 world rotation of the rig's catcher frame: +X from its right hips and shoulders to the left
+    ones seen from above, Z world up (the rig faces -Y); ValueError for a non-uniform scale or a rig
+    whose sides cannot be told apart."""
     mw = armature.matrix_world
     sx, sy, sz = mw.to_scale()
     if max(abs(sx), abs(sy), abs(sz)) > 1.001 * min(abs(sx), abs(sy), abs(sz)):
         raise ValueError(f"armature '{armature.name}' has a non-uniform scale ({sx:.3g}, {sy:.3g}, {sz:.3g}); "
                          "apply the scale (Ctrl A) or make it uniform before baking a catch onto it")
     data = armature.data.bones
-    head = {b: mw @ data[n].head_local for b, n in bones.items()}
+    head = {b: mw @ data[bones[b]].head_local for b in LEFT + RIGHT}
     side = sum((head[b] for b in LEFT), Vector()) - sum((head[b] for b in RIGHT), Vector())
     x = Vector((side.x, side.y, 0.0))
     if x.length < 1e-6:
@@ -75,19 +74,66 @@ def catcher_frame(armature, bones: dict) -> Matrix:
                          "hips and shoulders are at the same place seen from above")
     x.normalize()
     z = Vector((0.0, 0.0, 1.0))
-    y = z.cross(x)
+    return Matrix((x, z.cross(x), z)).transposed()
+
+
+def catcher_frame(armature, bones: dict, *, floor: float | None = None) -> Matrix:
+    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name.
+
+    From the rest pose and the object transform, then moved with the pelvis bone's parent as posed now
+    (call after a depsgraph update). ``floor``: world z of the floor at rest (the rig's sole, see
+    ``rig_points``, when the simulated body is the rig's own); default: where the bundled catcher's
+    ankle height, scaled by the leg-length ratio, puts it below the rig's ankles."""
+    mw = armature.matrix_world
+    rot = _axes(armature, bones)
+    head = {b: mw @ armature.data.bones[n].head_local for b, n in bones.items()}
     hips = (head["thigh.L"] + head["thigh.R"]) / 2.0
-    ankle_height = (head["foot.L"].z + head["foot.R"].z) / 2.0
-    src = skeleton(load_model())
-    src_heads = np.array([b["head"] for b in src])
-    tgt_heads = np.array([list(head[b]) for b in BODY_NAMES])
-    scale = solve.leg_length(tgt_heads) / solve.leg_length(src_heads)
-    src_ankle = float(np.mean([src_heads[solve.INDEX[f], 2] for f in ("foot.L", "foot.R")]))
-    floor = ankle_height - scale * src_ankle
-    m = Matrix.Identity(4)
-    m.col[0][:3], m.col[1][:3], m.col[2][:3] = x, y, z
+    if floor is None:
+        ankle_height = (head["foot.L"].z + head["foot.R"].z) / 2.0
+        src_heads = np.array([b["head"] for b in skeleton(load_model())])
+        tgt_heads = np.array([list(head[b]) for b in BODY_NAMES])
+        scale = solve.leg_length(tgt_heads) / solve.leg_length(src_heads)
+        src_ankle = float(np.mean([src_heads[solve.INDEX[f], 2] for f in ("foot.L", "foot.R")]))
+        floor = ankle_height - scale * src_ankle
+    m = rot.to_4x4()
     m.translation = (hips.x, hips.y, floor)
     return _placed_by_root_parent(armature, bones, m)
+
+
+def _bones_at(armature, name: str, *, deform: bool = False) -> list:
+    """The bones that start where bone ``name`` starts (within 0.1 mm), it included, and all their
+    children: the whole hand at a wrist, the foot with its toes and heel at an ankle. ``deform``: only
+    the deform bones among them when there are any (a rig's finger controls stick out past the
+    fingertips)."""
+    data = armature.data.bones
+    unit = float(np.linalg.norm(_np(armature.matrix_world)[:3, 0]))          # m per armature unit
+    at = data[name].head_local
+    found = {}
+    for bone in data:
+        if (bone.head_local - at).length * unit < 1e-4:
+            for b in [bone, *bone.children_recursive]:
+                found[b.name] = b
+    bones = list(found.values())
+    deforming = [b for b in bones if b.use_deform]
+    return deforming if deform and deforming else bones
+
+
+def rig_points(armature, bones: dict) -> measure.RigPoints:
+    """The points ``measure.measure`` reads, from the rig's rest pose: world positions (m) turned into the
+    catcher frame's axes (``_axes``), so their z is the world's. Head and hands: their deform bones
+    (``_bones_at``); feet: all their bones, so a foot-roll rig's heel pivot marks the sole."""
+    mw = armature.matrix_world
+    to_axes = _axes(armature, bones).transposed().to_4x4() @ mw
+
+    def points(name: str, deform: bool = True) -> np.ndarray:
+        return np.array([list(to_axes @ p) for b in _bones_at(armature, name, deform=deform)
+                         for p in (b.head_local, b.tail_local)])
+
+    data = armature.data.bones
+    return measure.RigPoints(
+        joints={b: np.array(list(to_axes @ data[n].head_local)) for b, n in bones.items()}, bones=dict(bones),
+        head=points(bones["head"]), hands={s: points(bones[f"hand.{s}"]) for s in measure.SIDES},
+        feet={s: points(bones[f"foot.{s}"], deform=False) for s in measure.SIDES})
 
 
 def _placed_by_root_parent(armature, bones: dict, frame: Matrix) -> Matrix:
