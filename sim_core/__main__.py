@@ -14,9 +14,10 @@ import mujoco
 import numpy as np
 
 from . import __version__
-from .cli_args import (ArgumentParser, UsageError, add_config_args, add_throw_args, check_output_file,
-                       config_from_args, finite_number, json_line, positive_number, throw_from_args,
-                       whole_number)
+from .cli_args import (ArgumentParser, UsageError, add_body_args, add_config_args, add_throw_args,
+                       body_from_args, check_output_file, config_from_args, finite_number, json_line,
+                       positive_number, throw_from_args, whole_number)
+from .bodyspec import BodySpec
 from .config import CatchConfig
 from .episode import Episode, simulate
 from .simulation import standing_state
@@ -35,11 +36,11 @@ def log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
 
 
-def motion_json(r) -> tuple[dict, int]:
+def motion_json(r, body: BodySpec = BodySpec.bundled()) -> tuple[dict, int]:
     """The stand/walk JSON object of ``r`` (a walking.walk_to result: its outcome, the reason of a fall and
-    the diagnostics) and the exit code: a simulation that diverged is a fall with ``diverged`` true and
-    exit code 1."""
-    out = {"outcome": r.outcome, "reason": r.reason, **r.diagnostics}
+    the diagnostics) with the ``body`` (its summary) and the exit code: a simulation that diverged is a
+    fall with ``diverged`` true and exit code 1."""
+    out = {"outcome": r.outcome, "reason": r.reason, **r.diagnostics, "body": body.summary()}
     if out.get("diverged"):
         out["outcome"], out["fell"] = "fell", True
         return out, 1
@@ -65,7 +66,7 @@ def cmd_catch(a) -> tuple[dict, int]:
     if out:
         r.save(out)
         log(f"wrote {out}")
-    return r.summary(), 1 if r.diagnostics.get("diverged") else 0
+    return {**r.summary(), "body": config.body.summary()}, 1 if r.diagnostics.get("diverged") else 0
 
 
 # ---- eval -----------------------------------------------------------------------------------------
@@ -88,7 +89,7 @@ def cmd_eval(a) -> tuple[dict, int]:
     tiers = tuple(a.tier) if a.tier else TIERS
     out = evaluate(a.n, a.seed, tiers, config, jobs=a.jobs, progress=None if a.quiet else print_progress)
     out.update({"suite": a.suite, "seed": a.seed, "tiers": list(tiers), "f_max": a.f_max, "schedule": a.schedule,
-                "policy": _policy_name(config)})
+                "policy": _policy_name(config), "body": config.body.summary()})
     return out, 0
 
 
@@ -158,17 +159,20 @@ def add_stand(sub) -> None:
     s.add_argument("--push", nargs=2, type=finite_number, metavar=("FX", "FY"), help="push at the torso, N, at 0.5 s")
     s.add_argument("--duration", type=positive_number(LONGEST, "s"), default=0.2, help="push duration, s")
     s.add_argument("--survey", action="store_true", help="largest push survived in four directions")
+    add_body_args(s)
     s.set_defaults(run=cmd_stand)
 
 
 def cmd_stand(a) -> tuple[dict, int]:
     """Stand for --seconds, optionally pushed at the torso; or survey the largest pushes survived."""
+    body = body_from_args(a)
     if a.survey:
         if a.push is not None:
             raise UsageError("--survey tries its own pushes: give --survey or --push FX FY, not both")
-        return {"largest_push_survived_n": push_survey(duration=a.duration), "duration": a.duration}, 0
+        return {"largest_push_survived_n": push_survey(duration=a.duration, body=body), "duration": a.duration,
+                "body": body.summary()}, 0
     push = None if a.push is None else (np.array([a.push[0], a.push[1], 0.0]), 0.5, a.duration)
-    return motion_json(walk_to(None, push=push, max_time=a.seconds))
+    return motion_json(walk_to(None, push=push, max_time=a.seconds, body=body), body)
 
 
 def add_walk(sub) -> None:
@@ -182,26 +186,28 @@ def add_walk(sub) -> None:
     w.add_argument("--seed", type=whole_number(), default=0, help="seed of the --random targets")
     w.add_argument("--jobs", type=whole_number(1, MAX_JOBS), default=1, help="with --random: worker processes")
     w.add_argument("--out", help="save the walk as .npz")
+    add_body_args(w)
     w.set_defaults(run=cmd_walk)
 
 
 def cmd_walk(a) -> tuple[dict, int]:
     """Walk to --to X Y (optionally ending at --heading), or evaluate --random N targets."""
+    body = body_from_args(a)
     if a.random is not None:
         if a.to is not None or a.heading is not None or a.out:
             raise UsageError("give --to X Y (with --heading, --out) or --random N (with --with-heading), not both")
-        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading, jobs=a.jobs)
+        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading, jobs=a.jobs, body=body)
         if not a.episodes:
             out.pop("episodes")
-        return out, 0
+        return {**out, "body": body.summary()}, 0
     if a.to is None:
         raise UsageError("give --to X Y (metres), or --random N")
     path = check_output_file(a.out) if a.out else None
-    r = walk_to(a.to, a.heading)
+    r = walk_to(a.to, a.heading, body=body)
     if path:
         r.save(path)
         log(f"wrote {path}")
-    return motion_json(r)
+    return motion_json(r, body)
 
 
 # ---- bench ----------------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from . import controllers as ctl
-from .feet import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH, Feet
+from .feet import Feet
 from .model import SIDES, Layout
 
 
@@ -83,7 +83,7 @@ class Balance:
     def clip_ankle(self, tau: np.ndarray, side: str, load: float) -> None:
         """Keep the ankle torques of ``side`` in ``tau`` (29,) N m within what a sole carrying ``load`` N
         can give: the centre of pressure stays under the foot."""
-        for j, reach in zip(self.ankle[side], (SOLE_HALF_LENGTH, SOLE_HALF_WIDTH)):
+        for j, reach in zip(self.ankle[side], self.feet.sole_reach):
             tau[j] = min(max(float(tau[j]), -load * reach), load * reach)
 
     def com_target(self, data: mujoco.MjData, command, height: float | None) -> tuple[float, float, float]:

@@ -9,7 +9,9 @@ One set of argparse types, throw and config arguments, checks and messages for b
 - ``add_throw_args(parser)`` + ``throw_from_args(args) -> ThrowSpec`` (conflicting arguments refused),
   ``read_throw_args(args) -> ThrowArgs`` for callers that also need the aim or the suite throw.
 - ``add_config_args(parser)`` + ``config_from_args(args) -> CatchConfig`` (strategy, fps, f-max,
-  schedule, policy, seed).
+  schedule, policy, seed and the body's options).
+- ``add_body_args(parser)`` + ``body_from_args(args) -> BodySpec``: --height, --mass (the catcher's
+  body mass; the ball's is --ball-mass) and --body FILE.toml.
 - ``throw_item(item, k)`` / ``throw_items(items)``: the entries of a JSON throws file, each error naming
   the throw ("throw 3 ('left'): seed 'abc' is not a whole number").
 - ``check_output_file(path)``: refuse a file that cannot be written, before any work.
@@ -32,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .bodyspec import HEIGHT_RANGE, MASS_RANGE, BodySpec
 from .config import SCHEDULES, STRATEGIES, CatchConfig, is_number, shown
 from .model import BallSpec
 from .policy import load_policy
@@ -246,7 +249,8 @@ class ThrowArgs:
 
 def add_throw_args(p: argparse.ArgumentParser, *, default_aim: Aim | None = None) -> None:
     """Add the throw options: --release with --arrival and --flight-time, or --release with --velocity,
-    or --suite-seed [--index] [--tier]; and --mass, --radius. ``default_aim`` only changes the help."""
+    or --suite-seed [--index] [--tier]; and the ball's --ball-mass and --radius. ``default_aim`` only
+    changes the help."""
     title = "throw (an aim, a release velocity, or a suite throw" + \
         ("; default: the add-on's default aim)" if default_aim else ")")
     g = p.add_argument_group(title)
@@ -259,7 +263,7 @@ def add_throw_args(p: argparse.ArgumentParser, *, default_aim: Aim | None = None
     g.add_argument("--suite-seed", type=whole_number(), help="throw --index of the standard suite with this seed")
     g.add_argument("--index", type=whole_number(), help="with --suite-seed: the throw's index (default 0)")
     g.add_argument("--tier", type=str.lower, choices=TIERS, help="with --suite-seed: only this tier")
-    g.add_argument("--mass", type=finite_number, default=BallSpec.mass, help="ball mass, kg")
+    g.add_argument("--ball-mass", type=finite_number, default=BallSpec.mass, help="ball mass, kg")
     g.add_argument("--radius", type=finite_number, default=BallSpec.radius, help="ball radius, m")
 
 
@@ -285,10 +289,11 @@ def read_throw_args(a: argparse.Namespace, *, default_aim: Aim | None = None) ->
     _check_throw_conflicts(a)
     aim = None if a.suite_seed is not None or a.velocity is not None else _aim_from_args(a, default_aim)
     try:
-        ball = BallSpec(a.mass, a.radius)
+        ball = BallSpec(a.ball_mass, a.radius)
         if a.suite_seed is not None:
             index = a.index or 0
-            suite = suite_throw(a.suite_seed, index, (a.tier,) if a.tier else TIERS, ball)
+            body = body_from_args(a) if hasattr(a, "body") else BodySpec.bundled()
+            suite = suite_throw(a.suite_seed, index, (a.tier,) if a.tier else TIERS, ball, body)
             return ThrowArgs(suite.throw, suite_seed=a.suite_seed, index=index, tier=suite.tier)
         if aim is None:
             return ThrowArgs(ThrowSpec(tuple(a.release), tuple(a.velocity), ball))
@@ -331,6 +336,48 @@ def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool
                    help="phase timing: the learned policy or the fixed thresholds of gains.toml")
     p.add_argument("--policy", default="", metavar="PATH",
                    help="policy .npz for --schedule policy (default: the bundled rigs/policies/default.npz)")
+    add_body_args(p)
+
+
+# ---- the catcher's body ---------------------------------------------------------------------------
+
+LIGHTEST_BODY = 20.0    # kg: a --mass below this is taken for a ball's mass given the old way
+
+
+def add_body_args(p: argparse.ArgumentParser) -> None:
+    """Add the body options: --height H m, --mass M kg (the catcher's) and --body FILE.toml."""
+    g = p.add_argument_group("the catcher's body (default: the bundled 1.75 m, 70 kg body)")
+    g.add_argument("--height", type=finite_number, metavar="H",
+                   help=f"body height, m ({HEIGHT_RANGE[0]:g}-{HEIGHT_RANGE[1]:g}); its mass is 22 H^2 kg "
+                        "unless --mass is given")
+    g.add_argument("--mass", type=finite_number, metavar="M",
+                   help=f"body mass, kg ({MASS_RANGE[0]:g}-{MASS_RANGE[1]:g}); the ball's is --ball-mass")
+    g.add_argument("--body", metavar="FILE.toml",
+                   help="body measurements (rigs/bodies/README.md); --height and --mass override its own")
+
+
+def body_from_args(a: argparse.Namespace) -> BodySpec:
+    """The BodySpec of --body, --height and --mass (the bundled body without any). UsageError naming the
+    option otherwise; a --mass below LIGHTEST_BODY kg says to use --ball-mass."""
+    if a.mass is not None and a.mass < LIGHTEST_BODY:
+        raise UsageError(f"--mass {a.mass:g} is the catcher's body mass in kg ({MASS_RANGE[0]:g}-"
+                         f"{MASS_RANGE[1]:g}); for the ball's mass use --ball-mass {a.mass:g}")
+    try:
+        if a.body:
+            spec = BodySpec.from_toml(a.body)
+            return spec.with_fields(height=a.height, mass=a.mass)
+        if a.height is not None:
+            return BodySpec.from_height(a.height, a.mass)
+        if a.mass is not None:
+            return BodySpec.bundled().with_fields(mass=a.mass)
+    except ValueError as e:
+        raise UsageError(_option_named(str(e))) from None
+    return BodySpec.bundled()
+
+
+def _option_named(message: str) -> str:
+    """A BodySpec message "body height 3 m is outside ..." with the option named: "--height 3 m ..."."""
+    return re.sub(r"^body (height|mass) ", r"--\1 ", message)
 
 
 def config_from_args(a: argparse.Namespace) -> CatchConfig:
@@ -342,6 +389,7 @@ def config_from_args(a: argparse.Namespace) -> CatchConfig:
     if hasattr(a, "f_max"):
         kw["f_max"] = a.f_max
     try:
+        kw["body"] = body_from_args(a)
         config = CatchConfig(strategy=a.strategy, schedule=a.schedule, policy=a.policy, **kw)
         if config.schedule == "policy":
             load_policy(config.policy)

@@ -6,6 +6,8 @@ import math
 import numbers
 from dataclasses import asdict, dataclass
 
+from .bodyspec import BodySpec
+
 STRATEGIES = ("auto", "left", "right", "both")
 SCHEDULES = ("fixed", "policy")
 
@@ -33,6 +35,8 @@ class CatchConfig:
     f_max: N, the largest force the hand may apply to stop the ball (thesis Eq. 4.2), in (0, 1000].
     hold: s, how long the episode runs after the catch (at least 0.5 s, the design's caught rule).
     max_time: s, hard end of the episode.
+    body: the catcher's body (bodyspec.BodySpec; the bundled 1.75 m, 70 kg one by default): the model,
+    the gains (scaled by the rule of bodyspec) and the planner's reach all follow it.
     """
 
     fps: float = 30.0
@@ -42,6 +46,7 @@ class CatchConfig:
     f_max: float = 8.0
     hold: float = 1.0
     max_time: float = 4.0
+    body: BodySpec = BodySpec.bundled()
 
     def __post_init__(self):
         if not _within(self.fps, 1.0, 240.0):
@@ -56,10 +61,16 @@ class CatchConfig:
             raise ValueError(f"hold {shown(self.hold)} s must be between 0.5 and 5 s")
         if not _within(self.max_time, 1.0, 20.0):
             raise ValueError(f"episode length (max_time) {shown(self.max_time)} s must be between 1 and 20 s")
+        if isinstance(self.body, dict):          # CatchConfig(**config.to_dict()) gives the body back
+            object.__setattr__(self, "body", BodySpec.from_summary(self.body))
+        if not isinstance(self.body, BodySpec):
+            raise ValueError(f"body {shown(self.body)} must be a BodySpec (sim_core.bodyspec)")
 
     def to_dict(self) -> dict:
-        """The fields as a plain dict."""
-        return asdict(self)
+        """The fields as a plain dict (the body as its ``summary()``)."""
+        out = asdict(self)
+        out["body"] = self.body.summary()
+        return out
 
 
 def is_number(value) -> bool:

@@ -25,6 +25,7 @@ from .result import EpisodeResult
 from .reward import Arrival
 from .simulation import CONTROL_EVERY, NEVER, Simulation
 from .command import Command, HandTarget
+from .bodyspec import scaled_gains
 from .skills import load_gains
 from .throws import ThrowSpec
 
@@ -52,7 +53,7 @@ class Episode:
 
     def __init__(self, throw: ThrowSpec, config: CatchConfig, seed: int, schedule=None, gains=None):
         self.throw, self.config, self.seed = throw, config, int(seed)
-        gains = gains or load_gains()
+        gains = scaled_gains(gains or load_gains(), config.body)     # gains are written for the bundled body
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
@@ -60,7 +61,7 @@ class Episode:
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
         self.stop_at_reward = False       # training: end as soon as the terminal reward is known
-        self.sim = Simulation(throw.ball, gains, ready=True)
+        self.sim = Simulation(throw.ball, gains, ready=True, body=config.body)
         self.model, self.data, self.layout, self.body = self.sim.model, self.sim.data, self.sim.layout, self.sim.body
         L = self.layout
         a, d = L.ball_qpos, L.ball_dof
@@ -156,7 +157,9 @@ class Episode:
         if self.meet is None:          # the reward's tests end where the catching phase begins
             self.arrival.observe(t, t_ball, d_hand, d_ball, d_com, self.plan.interception_time)
         full = {"d_ball": d_ball, "t": t} if getattr(self.schedule, "full_state", False) else {}
-        if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand, d_com, **full):
+        k = self.config.body.scale        # the schedule sees the body's distances as the bundled body's
+        if self.phase in ("ready", "reaching") and self.schedule.move_on(self.phase, t_ball, d_hand / k, d_com / k,
+                                                                         **full):
             self.enter(next_phase(self.phase), t)
         if self.phase == "adapting" and self.meet is None:
             self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t, self.config)

@@ -17,7 +17,7 @@ from .throws import TIERS, episode_seed, suite_throw
 def run_one(args: tuple) -> dict:
     """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes)."""
     seed, index, tiers, config, gains = args
-    st = suite_throw(seed, index, tiers)
+    st = suite_throw(seed, index, tiers, body=config.body)
     r = simulate(st.throw, config, seed=episode_seed(seed, index), gains=gains)
     phase_time = Counter()
     for p in r.phases:

@@ -9,8 +9,9 @@ import mujoco
 
 from .model import SIDES, Layout
 
-SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot
-SOLE_HALF_WIDTH = 0.035   # m, and across it
+SOLE_HALF_LENGTH = 0.09   # m, how far the centre of pressure may move from the ankle along the foot,
+SOLE_HALF_WIDTH = 0.035   # m, and across it, for the bundled body's feet (Feet.sole_reach scales them)
+BUNDLED_SOLE_HALF = (0.045, 0.13)   # m, the bundled foot box's half width and half length
 
 
 class Feet:
@@ -21,6 +22,10 @@ class Feet:
         self.layout = layout
         self.geoms = [int(layout.foot_geom[s]) for s in SIDES]
         self.sole_half = [tuple(float(v) for v in model.geom_size[g, :2]) for g in self.geoms]  # m
+        # m, along and across the foot: SOLE_HALF_LENGTH and SOLE_HALF_WIDTH in proportion to this
+        # model's foot box (the same for the bundled body)
+        (wide, long), (w0, l0) = self.sole_half[0], BUNDLED_SOLE_HALF
+        self.sole_reach = (SOLE_HALF_LENGTH * (long / l0), SOLE_HALF_WIDTH * (wide / w0))
         self._box = None                   # the feet's box of this tick (box)
         self._frame = None                 # the feet's heading and box in their frame, this tick (frame)
 

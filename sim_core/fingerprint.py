@@ -13,7 +13,9 @@ The inputs, each named by the file that holds it:
   episode seeds (a change to its sampler or its constants changes them);
 - ``sim_core/policy.py``: the learning state, the feature layout, the deciding phases and the decision
   interval;
-- ``sim_core/episode.py``: ``EPISODE_VERSION``, the version of the episode and controller code.
+- ``sim_core/episode.py``: ``EPISODE_VERSION``, the version of the episode and controller code;
+- ``sim_core/bodyspec.py``: the bodies the policy is meant for (``BODY_RANGE``) and the rule that scales
+  the model, the gains (rigs/catcher/gains_units.toml) and the suite for them.
 
 The files are read from ``root`` (a checkout, by default this one); the code inputs come from the
 imported ``sim_core``.
@@ -27,6 +29,7 @@ import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from . import bodyspec
 from .episode import EPISODE_VERSION
 from .policy import DECIDING, DECISION_INTERVAL, STATE, feature_layout
 from .throws import TIERS, episode_seed, suite_throw
@@ -34,6 +37,8 @@ from .throws import TIERS, episode_seed, suite_throw
 ROOT = Path(__file__).resolve().parent.parent
 MJCF, GAINS, JOINTS = "rigs/catcher/catcher.xml", "rigs/catcher/gains.toml", "rigs/catcher/joints.toml"
 SUITE, FEATURES, EPISODE = "sim_core/throws.py", "sim_core/policy.py", "sim_core/episode.py"
+BODY = "sim_core/bodyspec.py"
+BODY_RANGE = (1.55, 1.95)   # m, the body heights (mass by BMI 22 or a rig's) the bundled policy is meant for
 SUITE_SAMPLES = 30        # throws of the suite that stand for its definition (10 per tier)
 RETRAIN = "make policy"   # the command that retrains the bundled policy
 
@@ -82,6 +87,14 @@ def learning_definition() -> list:
     return [list(STATE), feature_layout().tolist(), list(DECIDING), DECISION_INTERVAL]
 
 
+def body_definition() -> list:
+    """The bodies and their scaling as data: BODY_RANGE m, the height and mass ranges, the BMI of a body
+    given by height, the bundled segment lengths and mass fractions, and the gains' dimensions."""
+    b = bodyspec
+    return [list(BODY_RANGE), list(b.HEIGHT_RANGE), list(b.MASS_RANGE), b.BMI, b.TEMPLATE, b.MASS_FRACTION,
+            b.gains_units()]
+
+
 def fingerprint(root=ROOT) -> dict:
     """{"sha256": hex digest of all inputs, "inputs": {file name: hex digest}} of the checkout ``root``."""
     root = Path(root)
@@ -92,6 +105,7 @@ def fingerprint(root=ROOT) -> dict:
         SUITE: digest(suite_definition()),
         FEATURES: digest(learning_definition()),
         EPISODE: digest(EPISODE_VERSION),
+        BODY: digest(body_definition()),
     }
     return {"sha256": digest(inputs), "inputs": inputs}
 

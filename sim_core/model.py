@@ -1,7 +1,8 @@
 """Loading the catcher and the ball into one MuJoCo model, and named index sets into it.
 
 The MJCF file (``rigs/catcher/catcher.xml``) holds bodies, geoms and hinges; ``rigs/catcher/joints.toml``
-holds each hinge's range and torque limit. ``load_model`` joins them, adds one torque actuator per hinge
+holds each hinge's range and torque limit. The template is the bundled body; a ``bodyspec.BodySpec`` of
+another size scales it segment by segment (``scale_body``). ``load_model`` joins them, adds one torque actuator per hinge
 (a PD servo with implicit damping plus a feed-forward term, see ``controllers.py``), a free ball and the
 grasp welds. Nothing here applies force to the character: actuators act only on its hinges.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import math
 import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -17,6 +19,8 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from .bodyspec import TEMPLATE, BodySpec
 
 RIGS = Path(__file__).resolve().parent.parent / "rigs"
 CATCHER_XML = RIGS / "catcher" / "catcher.xml"
@@ -61,9 +65,11 @@ def joint_table() -> dict[str, dict]:
         return tomllib.load(f)["dof"]
 
 
-def model_xml(ball: BallSpec = BallSpec()) -> str:
-    """The complete MJCF text: character, hinge limits, actuators, ball and grasp welds."""
+def model_xml(ball: BallSpec = BallSpec(), body: BodySpec = BodySpec.bundled()) -> str:
+    """The complete MJCF text: character (the template scaled for ``body``), hinge limits, actuators
+    (torque limits scaled by m l, ``bodyspec`` rule), ball and grasp welds."""
     root = ET.parse(CATCHER_XML).getroot()
+    scale_body(root, body)
     table = joint_table()
     hinges = list(root.find("worldbody").iter("joint"))
     names = {j.get("name") for j in hinges}
@@ -71,18 +77,19 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
         raise ValueError(f"{JOINTS_TOML} and {CATCHER_XML} disagree on hinges: "
                          f"{sorted(names ^ set(table))}")
     actuators = ET.SubElement(root, "actuator")
+    torque_scale = body.mass_scale * body.scale          # N m: M L^2 T^-2
     for joint in hinges:
         name = joint.get("name")
         lo, hi = table[name]["range"]
-        torque = float(table[name]["torque"])
+        torque = float(table[name]["torque"]) * torque_scale
         joint.set("range", f"{np.radians(lo):.6f} {np.radians(hi):.6f}")
         ET.SubElement(actuators, "general", name=name, joint=name, gainprm="100", biastype="affine",
                       biasprm="0 -100 -10", forcerange=f"{-torque} {torque}")
 
     world = root.find("worldbody")
-    body = ET.SubElement(world, "body", name="ball", pos="0 -5 1.5")
-    ET.SubElement(body, "freejoint", name="ball")
-    ET.SubElement(body, "geom", name="ball", type="sphere", size=f"{ball.radius}", mass=f"{ball.mass}",
+    ball_body = ET.SubElement(world, "body", name="ball", pos="0 -5 1.5")
+    ET.SubElement(ball_body, "freejoint", name="ball")
+    ET.SubElement(ball_body, "geom", name="ball", type="sphere", size=f"{ball.radius}", mass=f"{ball.mass}",
                   contype="1", conaffinity="3", condim="4", friction="1 0.01 0.001",
                   rgba="0.85 0.9 0.2 1")
     equality = ET.SubElement(root, "equality")
@@ -92,16 +99,97 @@ def model_xml(ball: BallSpec = BallSpec()) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def load_model(ball: BallSpec = BallSpec()) -> mujoco.MjModel:
-    """A fresh MjModel of the catcher and the ball (a new object each call; callers may change gains): a
-    copy of the one compiled once per ball (copying is about five times faster than compiling)."""
-    return copy.copy(_compiled_model(ball))
+def segment_factors(body: BodySpec) -> dict[str, float]:
+    """How much each part of the template grows for ``body`` (all exactly 1.0 for the bundled one):
+    each segment of TEMPLATE by its length ratio; "hip" the hip joints' height, "head" the head joint to
+    the vertex, "head_joint" the shoulder line to the head's joint plus the torso above its origin;
+    "mass" m; "length" l; "girth_<segment>" sqrt(m / length ratio) for limbs (their volume follows
+    their mass), "girth" sqrt(m / l) for the trunk's depth."""
+    bundled = BodySpec.bundled()
+    f = {name: body.length(name) / TEMPLATE[name] for name in TEMPLATE}
+    f["hip"] = body.hip_height() / bundled.hip_height()
+    f["head"] = body.head_top() / bundled.head_top()
+    f["head_joint"] = (_SHOULDER_Z * f["trunk"] + TEMPLATE["neck"] * f["neck"]) / (_SHOULDER_Z + TEMPLATE["neck"])
+    f["mass"], f["length"] = body.mass_scale, body.scale
+    f["girth"] = math.sqrt(body.mass_scale / body.scale)
+    for name in ("upper_arm", "forearm", "hand", "thigh", "shin"):
+        f[f"girth_{name}"] = math.sqrt(body.mass_scale / f[name])
+    return f
+
+
+_SHOULDER_Z = 0.38        # m, the template's shoulder line above the torso's origin (0.12 above the hips)
+# Which factor of ``segment_factors`` scales each axis (x, y, z) of a body's pos, a geom's size and pos and
+# a site's pos, by the name of the body that holds them; a capsule's fromto scales by the size's z factor
+# and its radius by the size's x factor. None: left as it is.
+_SCALES = {
+    "pelvis": {"pos": (None, None, "hip"), "size": ("hip_width", "girth", "trunk"), "gpos": (None, None, "trunk")},
+    "torso": {"pos": (None, None, "trunk"), "size": ("shoulder_width", "girth", "trunk"),
+              "gpos": (None, None, "trunk")},
+    "head": {"pos": (None, None, "head_joint"), "size": ("head",) * 3, "gpos": ("head",) * 3},
+    "upper_arm": {"pos": ("shoulder_width", None, "trunk"), "size": ("girth_upper_arm", None, "upper_arm")},
+    "forearm": {"pos": (None, None, "upper_arm"), "size": ("girth_forearm", None, "forearm")},
+    "hand": {"pos": (None, None, "forearm"), "size": ("girth_hand", "girth_hand", "hand"),
+             "gpos": (None, None, "hand"), "site": (None, None, "hand")},
+    "thigh": {"pos": ("hip_width", None, None), "size": ("girth_thigh", None, "thigh")},
+    "shin": {"pos": (None, None, "thigh"), "size": ("girth_shin", None, "shin")},
+    "foot": {"pos": (None, None, "shin"), "size": ("length", "foot", "length"),
+             "gpos": (None, "foot", "length")},
+}
+
+
+def scale_body(root: ET.Element, body: BodySpec) -> None:
+    """Scale the template catcher in ``root`` (parsed catcher.xml) in place for ``body``: positions and
+    geom sizes along each segment by its length ratio, widths by the girth rule of ``segment_factors``,
+    geom masses by m, the joints' armature by m l^2 and passive damping by m l^1.5. MuJoCo derives
+    inertia from the shapes and masses. Nothing changes for the bundled body (every factor 1.0)."""
+    f = segment_factors(body)
+    if all(v == 1.0 for v in f.values()):
+        return
+    joint_default = root.find("default").find("joint")
+    m, ln = f["mass"], f["length"]
+    joint_default.set("armature", _num(float(joint_default.get("armature")) * m * ln * ln))
+    joint_default.set("damping", _num(float(joint_default.get("damping")) * m * ln ** 1.5))
+    for element in root.find("worldbody").iter("body"):
+        rule = _SCALES[element.get("name").split(".")[0]]
+        _scale_attr(element, "pos", rule["pos"], f)
+        for geom in element.findall("geom"):
+            geom.set("mass", _num(float(geom.get("mass")) * m))
+            if geom.get("fromto") is not None:
+                along = f[rule["size"][2]]
+                geom.set("fromto", " ".join(_num(float(v) * along) for v in geom.get("fromto").split()))
+                geom.set("size", _num(float(geom.get("size")) * f[rule["size"][0]]))
+            else:
+                _scale_attr(geom, "size", rule["size"], f)
+                _scale_attr(geom, "pos", rule.get("gpos", (None,) * 3), f)
+        for site in element.findall("site"):
+            _scale_attr(site, "pos", rule["site"], f)
+
+
+def _scale_attr(element: ET.Element, attr: str, axes: tuple, f: dict) -> None:
+    """Multiply the numbers of ``element``'s ``attr`` by the factors named in ``axes`` (None: keep)."""
+    text = element.get(attr)
+    if text is None:
+        return
+    values = [float(v) for v in text.split()]
+    element.set(attr, " ".join(_num(v * f[a]) if a else _num(v) for v, a in zip(values, axes)))
+
+
+def _num(value: float) -> str:
+    """A number as MJCF text, exactly (the shortest text that reads back as the same double)."""
+    return repr(float(value))
+
+
+def load_model(ball: BallSpec = BallSpec(), body: BodySpec = BodySpec.bundled()) -> mujoco.MjModel:
+    """A fresh MjModel of the catcher of ``body`` and the ball (a new object each call; callers may change
+    gains): a copy of the one compiled once per ball and body (copying is about five times faster than
+    compiling)."""
+    return copy.copy(_compiled_model(ball, body))
 
 
 @functools.lru_cache(maxsize=8)
-def _compiled_model(ball: BallSpec) -> mujoco.MjModel:
-    """The compiled model of ``ball``: never handed out, only copied."""
-    return mujoco.MjModel.from_xml_string(model_xml(ball))
+def _compiled_model(ball: BallSpec, body: BodySpec = BodySpec.bundled()) -> mujoco.MjModel:
+    """The compiled model of ``ball`` and ``body``: never handed out, only copied."""
+    return mujoco.MjModel.from_xml_string(model_xml(ball, body))
 
 
 class Layout:

@@ -12,6 +12,9 @@ A ball with no reachable point is declined, with the reason (the thesis' reachab
 ``PhaseTargets`` gives, for each phase, where the hands and COM should go and with which gains
 (Table 4.1 data in rigs/catcher/gains.toml); ``FixedSchedule`` moves on to the next phase by
 documented thresholds on the ball's time to interception.
+
+The lengths below are the bundled body's; ``geometry(spec)`` gives them for a body of another size
+(``Geometry``: measured from its model, or the bundled values times the length ratio l).
 """
 
 from __future__ import annotations
@@ -22,7 +25,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .body import STANDING_COM, catcher_body
+from .body import STANDING_COM, body_facts_of, catcher_body  # noqa: F401 (STANDING_COM: the add-on's preview)
+from .bodyspec import BodySpec, scaled_gains
 from .config import CatchConfig
 from .result import PHASES
 from .skills import load_gains
@@ -52,6 +56,55 @@ LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
 WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
 WALK_DEPTH = np.arange(-0.6, 0.61, 0.1)     # m, with these forward (-) or backward (+) parts
+LUNGE_FOOT = 0.09, -0.04           # m, the stepping foot's start (x on the left, y): beside the hip
+BESIDE, ABOVE = 0.3, 1.75          # m, a ball this far aside of the body or this high may be met behind it
+READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12])}  # m, thesis 4.2.1
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The planner's lengths for one body (m; see the module's constants of the same names): measured
+    from its model (shoulder, reach, palm_half_thickness, standing_com: body.BodyFacts) or the bundled
+    body's values times its length ratio l (all the rest)."""
+
+    shoulder: dict
+    comfort: np.ndarray
+    both_centre: np.ndarray
+    both_anchor: np.ndarray
+    reach: float
+    lean_reach: float
+    lean_behind: float
+    nearest: float
+    front: float
+    both_reach: float
+    height_limits: tuple
+    midline: float
+    palm_half_thickness: float
+    lunge_shifts: tuple
+    lunge_foot: tuple
+    walk_lateral: tuple
+    walk_depth: tuple
+    beside: float
+    above: float
+    ready_hand: dict
+    standing_com: np.ndarray
+
+
+@functools.lru_cache(maxsize=16)
+def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
+    """The planner's Geometry of the body ``spec`` (the module's constants for the bundled one)."""
+    facts = body_facts_of(spec)
+    k = facts.scale
+    shoulder = facts.shoulder
+    return Geometry(
+        shoulder=shoulder, comfort=COMFORT * k, both_centre=BOTH_CENTRE * k,
+        both_anchor=0.5 * (shoulder["L"] + shoulder["R"]), reach=facts.arm_reach,
+        lean_reach=facts.arm_reach + LEAN * k, lean_behind=LEAN_BEHIND * k, nearest=NEAREST * k,
+        front=FRONT * k, both_reach=BOTH_REACH * k, height_limits=tuple(h * k for h in HEIGHT_LIMITS),
+        midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
+        lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
+        walk_lateral=tuple(WALK_LATERAL * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
+        above=ABOVE * k, ready_hand={s: v * k for s, v in READY_HAND.items()}, standing_com=facts.standing_com)
 
 
 @dataclass(frozen=True)
@@ -60,7 +113,7 @@ class Plan:
     at interception); interception_time s after release; interception_com (3,) m; hands: side -> palm
     target (3,) m at interception; normals: side -> the way that palm faces (3,); step: (side, (2,) m)
     a lunge step to take first, or None; walk_to: (2,) m the standing point the COM walks to first, or
-    None; declined and reason."""
+    None; declined and reason; geometry: the body's Geometry (None: the bundled body's)."""
 
     strategy: str
     interception_point: np.ndarray
@@ -72,15 +125,16 @@ class Plan:
     normals: dict | None = None
     step: tuple | None = None
     walk_to: np.ndarray | None = None
+    geometry: Geometry | None = None
 
 
-def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
+def choose_strategy(throw: ThrowSpec, forced: str = "auto", midline: float = MIDLINE) -> str:
     """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3)."""
     if forced != "auto":
         return {"left": "left", "right": "right", "both": "both"}[forced]
     t = throw.time_at_plane(0.0)
     x = float(throw.position(t if math.isfinite(t) else 1.0)[0])
-    if abs(x) < MIDLINE:
+    if abs(x) < midline:
         return "both"
     return "left" if x > 0 else "right"
 
@@ -94,45 +148,50 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     """Plan the catch of ``throw`` for a catcher standing at the origin (see module docstring). If no
     point of the path can be reached standing, the body moves first (``body_moves``): a lunge (one side
     step, then leaning over the wide stance), or a hurried walk to a standing point. ``gains`` replaces
-    rigs/catcher/gains.toml, whose [plan] says how soon such a walk gets there."""
-    strategy = choose_strategy(throw, config.strategy)
+    rigs/catcher/gains.toml (scaled for ``config.body``), whose [plan] says how soon such a walk gets
+    there. The body is ``config.body`` (``geometry``)."""
+    geo = geometry(config.body)
+    standing = geo.standing_com
+    strategy = choose_strategy(throw, config.strategy, geo.midline)
     t_plane = throw.time_at_plane(0.0)
     t_end = path_end(throw, config.max_time)
     times = np.arange(EARLIEST, max(t_end, EARLIEST) + 1e-9, 0.005)
     path = throw.position(times)
     if times.size == 0 or t_end <= EARLIEST:
         reason = f"the ball arrives {t_end:.2f} s after release, too soon to react (at least {EARLIEST} s)"
-        return Plan(strategy, throw.position(t_end), float(t_end), STANDING_COM.copy(), {}, True, reason)
+        return Plan(strategy, throw.position(t_end), float(t_end), standing.copy(), {}, True, reason,
+                    geometry=geo)
     x_pass = float(throw.position(t_plane if math.isfinite(t_plane) else 1.0)[0])
     lateral = np.array([1.0 if x_pass > 0 else -1.0, 0.0, 0.0])
-    timing = (gains or load_gains())["plan"]
-    moves = body_moves(strategy, lateral, timing["walk_start"], timing["walk_speed"])
+    timing = (gains or scaled_gains(load_gains(), config.body))["plan"]
+    moves = body_moves(strategy, lateral, timing["walk_start"], timing["walk_speed"], geo)
     for kind, shift, arm_reach, behind, ready in moves:
-        ok, checks, dist, comfort = reachable(path, strategy, shift, arm_reach, behind)
+        ok, checks, dist, comfort = reachable(path, strategy, shift, arm_reach, behind, geo)
         ok &= times >= ready
         if ok.any():
             break
     else:
-        ok, checks, dist, _ = reachable(path, strategy, np.zeros(3))
+        ok, checks, dist, _ = reachable(path, strategy, np.zeros(3), geo=geo)
         i = int(np.argmin(dist))
         why = [name for name, passed in checks.items() if not passed[i]]
         how = ("standing" if len(moves) == 1 else
-               f"standing, with a {max(LUNGE_SHIFTS):.2f} m lunge and a lean, or walking there in time")
+               f"standing, with a {max(geo.lunge_shifts):.2f} m lunge and a lean, or walking there in time")
         reason = (f"no point of the ball's path can be reached with {HANDS[strategy]}, {how}: where it "
                   f"comes nearest, at {path[i].round(2).tolist()} m, it is {' and '.join(why)}")
-        return Plan(strategy, path[i], float(times[i]), STANDING_COM.copy(), {}, True, reason)
+        return Plan(strategy, path[i], float(times[i]), standing.copy(), {}, True, reason, geometry=geo)
     i = best_point(path, times, ok, comfort, alpha, beta)
     point = path[i]
     step = walk_to = None
     if kind == "lunge":
         side = sides_of(strategy)[0]
-        foot = np.array([0.09 if side == "L" else -0.09, -0.04])
+        x, y = geo.lunge_foot
+        foot = np.array([x if side == "L" else -x, y])
         step = (side, foot + LUNGE_FOOT_RATIO * shift[:2])
     elif kind == "walk":
-        walk_to = STANDING_COM[:2] + shift[:2]
-    return Plan(strategy, point, float(times[i]), STANDING_COM + shift,
-                palm_targets(strategy, point, throw, times[i]), normals=palm_normals(strategy, throw, times[i]),
-                step=step, walk_to=walk_to)
+        walk_to = standing[:2] + shift[:2]
+    return Plan(strategy, point, float(times[i]), standing + shift,
+                palm_targets(strategy, point, throw, times[i], geo.palm_half_thickness),
+                normals=palm_normals(strategy, throw, times[i]), step=step, walk_to=walk_to, geometry=geo)
 
 
 def path_end(throw: ThrowSpec, max_time: float) -> float:
@@ -158,38 +217,43 @@ def replan(plan_: Plan, throw: ThrowSpec, shoulder: np.ndarray, t: float,
     shoulder is at ``shoulder`` (3,) m at ``t`` s. If the planned palm target is out of that shoulder's
     reach, meet the ball at the best point of its path (after ``t`` + EARLIEST_LEFT s, up to ``path_end``)
     that the arm reaches from there, if there is one; otherwise keep the plan."""
+    geo = geometry(config.body)
     side = sides_of(plan_.strategy)[0]
-    if plan_.strategy == "both" or np.linalg.norm(plan_.hands[side] - shoulder) <= REACH:
+    if plan_.strategy == "both" or np.linalg.norm(plan_.hands[side] - shoulder) <= geo.reach:
         return plan_
     times = np.arange(t + EARLIEST_LEFT, path_end(throw, config.max_time), 0.005)
     if times.size == 0:
         return plan_
     path = throw.position(times)
-    ok, _, _, comfort = reachable(path, plan_.strategy, shoulder - SHOULDER[side])
+    ok, _, _, comfort = reachable(path, plan_.strategy, shoulder - geo.shoulder[side], geo=geo)
     if not ok.any():
         return plan_
     i = best_point(path, times, ok, comfort)
     return replace(plan_, interception_point=path[i], interception_time=float(times[i]),
-                   hands=palm_targets(plan_.strategy, path[i], throw, times[i]),
+                   hands=palm_targets(plan_.strategy, path[i], throw, times[i], geo.palm_half_thickness),
                    normals=palm_normals(plan_.strategy, throw, times[i]))
 
 
-def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed: float) -> list[tuple]:
+def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed: float,
+               geo: Geometry | None = None) -> list[tuple]:
     """The ways the body may move to reach a ball, in the order they are tried: (kind "stand" | "lunge" |
     "walk", body shift (3,) m, arm reach m, how far behind the frontal plane a ball beside the body may be
     met m, earliest time s after release the hand can meet the ball there). ``lateral`` (3,) the unit
     vector toward the side the ball passes. Two hands only stand; one hand lunges (one wide side step,
     the smallest shift first, then the widest with a full lean), then walks to a standing point
     (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
-    plus the distance over ``walk_speed`` m/s at the earliest."""
+    plus the distance over ``walk_speed`` m/s at the earliest. ``geo``: the body's Geometry (None: the
+    bundled body's)."""
+    geo = geo or geometry()
     zero = np.zeros(3)
-    moves = [("stand", zero, REACH, 0.0, 0.0)]
+    reach = geo.reach
+    moves = [("stand", zero, reach, 0.0, 0.0)]
     if strategy == "both":
         return moves
-    moves += [("lunge", shift * lateral, REACH, 0.0, LUNGE_READY) for shift in LUNGE_SHIFTS]
-    moves.append(("lunge", LUNGE_SHIFTS[-1] * lateral, LEAN_REACH, LEAN_BEHIND, LUNGE_READY))
-    walks = walk_shifts(float(lateral[0]), tuple(WALK_LATERAL), tuple(WALK_DEPTH))
-    moves += [("walk", d, REACH, 0.0, walk_start + length / walk_speed) for d, length in walks]
+    moves += [("lunge", shift * lateral, reach, 0.0, LUNGE_READY) for shift in geo.lunge_shifts]
+    moves.append(("lunge", geo.lunge_shifts[-1] * lateral, geo.lean_reach, geo.lean_behind, LUNGE_READY))
+    walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth)
+    moves += [("walk", d, reach, 0.0, walk_start + length / walk_speed) for d, length in walks]
     return moves
 
 
@@ -205,27 +269,32 @@ def walk_shifts(lateral_x: float, aside: tuple, depth: tuple) -> tuple[tuple[np.
     return tuple((d, float(np.hypot(d[0], d[1]))) for d in walks)
 
 
-def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: float = REACH,
-              behind: float = 0.0):
+def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: float | None = None,
+              behind: float = 0.0, geo: Geometry | None = None):
     """Which points of ``path`` (n, 3) m the hand(s) of ``strategy`` can reach with the body moved by
     ``shift`` (3,) m, one arm reaching ``arm_reach`` m and a ball beside the body met up to ``behind`` m
     behind the frontal plane: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m,
-    comfortable hand point (3,) m)."""
+    comfortable hand point (3,) m). ``arm_reach`` None: the arm's (``geo.reach``); ``geo``: the body's
+    Geometry (None: the bundled body's)."""
+    geo = geo or geometry()
     if strategy == "both":
-        anchor, comfort, reach = BOTH_ANCHOR + shift, BOTH_CENTRE + shift, BOTH_REACH
+        anchor, comfort, reach = geo.both_anchor + shift, geo.both_centre + shift, geo.both_reach
     else:
         side = sides_of(strategy)[0]
-        anchor, comfort, reach = SHOULDER[side] + shift, SHOULDER[side] + COMFORT + shift, arm_reach
+        shoulder = geo.shoulder[side]
+        anchor, comfort = shoulder + shift, shoulder + geo.comfort + shift
+        reach = geo.reach if arm_reach is None else arm_reach
     dist = np.linalg.norm(path - anchor, axis=1)
-    beside_or_above = (np.abs(path[:, 0] - shift[0]) > 0.3) | (path[:, 2] > 1.75)
+    beside_or_above = (np.abs(path[:, 0] - shift[0]) > geo.beside) | (path[:, 2] > geo.above)
     y = path[:, 1] - shift[1]
-    in_front = (y <= FRONT) | (beside_or_above & (y <= behind))
+    in_front = (y <= geo.front) | (beside_or_above & (y <= behind))
+    low, high = geo.height_limits
     checks = {
         "beyond the arm's reach": dist <= reach,
-        "too close to the chest": dist >= NEAREST,
+        "too close to the chest": dist >= geo.nearest,
         "behind the catcher": in_front,
-        "too low": path[:, 2] >= HEIGHT_LIMITS[0],
-        "too high": path[:, 2] <= HEIGHT_LIMITS[1],
+        "too low": path[:, 2] >= low,
+        "too high": path[:, 2] <= high,
     }
     return np.logical_and.reduce(list(checks.values())), checks, dist, comfort
 
@@ -249,22 +318,21 @@ def _across(v: np.ndarray) -> np.ndarray:
     return -across if across[0] < 0 else across
 
 
-def palm_targets(strategy: str, point: np.ndarray, throw: ThrowSpec, t: float) -> dict:
+def palm_targets(strategy: str, point: np.ndarray, throw: ThrowSpec, t: float,
+                 palm_half_thickness: float = PALM_HALF_THICKNESS) -> dict:
     """Palm positions (3,) m that put the hand(s) on the ball's path at ``point``. One hand: the palm
-    just behind the ball, facing it. Both hands: palms either side of the ball, across its flight."""
+    just behind the ball, facing it. Both hands: palms either side of the ball, across its flight.
+    ``palm_half_thickness`` m: the body's (Geometry)."""
     if strategy != "both":
         v = throw.velocity_at(t)
-        behind = (throw.ball.radius + PALM_HALF_THICKNESS) * v / max(float(np.linalg.norm(v)), 1e-9)
+        behind = (throw.ball.radius + palm_half_thickness) * v / max(float(np.linalg.norm(v)), 1e-9)
         return {sides_of(strategy)[0]: point + behind}
     across = _across(throw.velocity_at(t))
-    gap = throw.ball.radius + PALM_HALF_THICKNESS - TWO_HAND_SQUEEZE
+    gap = throw.ball.radius + palm_half_thickness - TWO_HAND_SQUEEZE
     return {"L": point + gap * across, "R": point - gap * across}
 
 
 # ---- phases -----------------------------------------------------------------------------------------
-
-READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12])}  # m, thesis 4.2.1
-
 
 class FixedSchedule:
     """The baseline phase timing: move on from ready when the ball is ``reach_at`` s from interception,
@@ -294,9 +362,10 @@ def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None)
     then part way (reaching) and all the way (adapting) to the interception palm target. A walking catch
     carries the ready pose along with the body: ``com`` (3,) m is where its COM is now."""
     final = plan_.hands[side]
-    ready = READY_HAND[side]
+    geo = plan_.geometry or geometry()
+    ready, standing = geo.ready_hand[side], geo.standing_com
     if plan_.walk_to is not None and com is not None:
-        ready = ready + np.array([com[0] - STANDING_COM[0], com[1] - STANDING_COM[1], 0.0])
+        ready = ready + np.array([com[0] - standing[0], com[1] - standing[1], 0.0])
     if phase == "ready":
         return ready
     if phase == "reaching":

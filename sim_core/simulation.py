@@ -31,8 +31,10 @@ import math
 import mujoco
 import numpy as np
 
+from .bodyspec import BodySpec
 from .model import BallSpec, Layout, as_rows, load_model
 from .result import PHASES
+from .bodyspec import scaled_gains
 from .skills import Command, WholeBody, load_gains
 
 CONTROL_EVERY = 4          # physics steps per controller tick
@@ -74,16 +76,20 @@ def park_ball(data: mujoco.MjData, layout: Layout) -> None:
     data.qvel[d:d + 6] = 0.0
 
 
-def standing_state(ball: BallSpec, gains: dict | None = None, ready: bool = False
-                   ) -> tuple[np.ndarray, np.ndarray, float]:
-    """qpos, qvel and COM height m of the catcher after settling in the standing pose (ball parked);
-    ``ready``: in the ready stance of a catch (``WholeBody``)."""
-    return _standing_state(ball, json.dumps(gains or load_gains(), sort_keys=True), ready)
+def standing_state(ball: BallSpec, gains: dict | None = None, ready: bool = False,
+                   body: BodySpec = BodySpec.bundled()) -> tuple[np.ndarray, np.ndarray, float]:
+    """qpos, qvel and COM height m of the catcher of ``body`` after settling in the standing pose (ball
+    parked); ``ready``: in the ready stance of a catch (``WholeBody``). ``gains``: already scaled for
+    ``body`` (bodyspec.scaled_gains; None: the gains file's, scaled here)."""
+    if gains is None:
+        gains = scaled_gains(load_gains(), body)
+    return _standing_state(ball, json.dumps(gains, sort_keys=True), ready, body)
 
 
 @functools.lru_cache(maxsize=8)
-def _standing_state(ball: BallSpec, gains_json: str, ready: bool) -> tuple[np.ndarray, np.ndarray, float]:
-    sim = Simulation(ball, json.loads(gains_json), ready, settled=False)
+def _standing_state(ball: BallSpec, gains_json: str, ready: bool, body: BodySpec
+                    ) -> tuple[np.ndarray, np.ndarray, float]:
+    sim = Simulation(ball, json.loads(gains_json), ready, settled=False, body=body)
     model, data, layout, body = sim.model, sim.data, sim.layout, sim.body
     data.qpos[layout.qpos] = body.q_stand
     data.qpos[2] = body.facts.standing_pelvis_height(body.gains["stand"]["knee_bend_deg"])
@@ -118,6 +124,7 @@ class Settle:
 class Simulation:
     """The catcher and the ball in MuJoCo, their controllers and the checks every episode is held to.
 
+    ``body``: the catcher's bodyspec.BodySpec (``gains`` already scaled for it).
     ``settled``: start from the cached settled standing state (``standing_state``) with the ball parked;
     otherwise from the model's rest pose. After ``run``: frames [(t s, body positions (15, 3) m, body
     quaternions (15, 4), ball position (3,) m, phase index)], max_external N (the largest external force
@@ -125,13 +132,14 @@ class Simulation:
     diverged_at s and diverged_reason (None and "" while they did not happen).
     """
 
-    def __init__(self, ball: BallSpec, gains: dict, ready: bool, settled: bool = True):
-        self.model = load_model(ball)
+    def __init__(self, ball: BallSpec, gains: dict, ready: bool, settled: bool = True,
+                 body: BodySpec = BodySpec.bundled()):
+        self.model = load_model(ball, body)
         self.data = mujoco.MjData(self.model)
         self.layout = L = Layout(self.model)
-        self.body = WholeBody(self.model, L, gains, ready)
+        self.body = WholeBody(self.model, L, gains, ready, body)
         if settled:
-            qpos, qvel, com_height = standing_state(ball, gains, ready)
+            qpos, qvel, com_height = standing_state(ball, gains, ready, body)
             self.data.qpos[:], self.data.qvel[:] = qpos, qvel
             self.body.standing_com_height = com_height
         self.push = None                  # (force (3,) N, start s, duration s) at the torso, or None

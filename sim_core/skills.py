@@ -20,6 +20,7 @@ import numpy as np
 from . import controllers as ctl
 from .balance import Balance
 from .body import body_facts
+from .bodyspec import BodySpec
 from .command import Command
 from .feet import Feet
 from .model import RIGS, SIDES, Layout
@@ -46,12 +47,14 @@ class WholeBody:
     torques; ``step(data, command)`` once per controller tick. ``ready``: stand in the catcher's ready
     stance, feet apart (gains.toml [stand] ready_abduction_deg), instead of the plain standing pose.
     Parts: ``feet``, ``balance``, ``stepping`` (its ``stepper`` machine also as ``stepper``) and
-    ``reaching``; ``facts`` the model's body.BodyFacts."""
+    ``reaching``; ``facts`` the model's body.BodyFacts. ``body``: the bodyspec.BodySpec the model was
+    written for (``gains`` already scaled for it; None: the gains file's for the bundled body)."""
 
-    def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False):
+    def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False,
+                 body: BodySpec = BodySpec.bundled()):
         self.model, self.layout = model, layout
         self.gains = gains or load_gains()
-        self.facts = body_facts(model)
+        self.facts = body_facts(model, body)
         self.kin = ctl.Kinematics(model, layout)
         self.servo = ctl.Servo(model, layout)
         pd = self.gains["pd"]

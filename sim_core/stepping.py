@@ -10,7 +10,7 @@ import numpy as np
 
 from . import controllers as ctl
 from .balance import Balance
-from .body import STANDING_COM, BodyFacts
+from .body import BodyFacts
 from .feet import Feet
 from .locomotion import Gait, Stepper, leg_ik
 from .model import SIDES, Layout, as_rows
@@ -146,7 +146,7 @@ class Stepping:
         # stance leg: knee keeps its bend; hip and ankle are moved by the virtual forces alone
         free = self.stance_free[stance]
         q_des[free] = kin.q[free]
-        target_h = self.balance.standing_com_height or STANDING_COM[2]
+        target_h = self.balance.standing_com_height or self.facts.standing_com[2]
         (cx, cy, cz), (vx, vy, vz) = kin.com.tolist(), kin.com_vel.tolist()
         vdx, vdy = walking["v"]
         fx, fy = gait.com_kd * (vdx - vx), gait.com_kd * (vdy - vy)

@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from .body import catcher_body
+from .bodyspec import BodySpec
 from .config import is_number, shown
 from .model import BallSpec
 
@@ -133,6 +134,9 @@ def ball_from_dict(d) -> BallSpec:
 
 TIERS = ("reach", "step", "walk")
 TIER_OFFSET = {"reach": (0.0, 0.5), "step": (0.5, 1.2), "walk": (1.2, 2.0)}   # m, sideways at arrival
+# The arrival's sideways offset, its depth (walk tier) and its height scale with the catcher's height
+# (bodyspec.BodySpec.scale, height / 1.75 m), so a tier asks the same of every body; the thrower's place,
+# the release height and the flight time do not.
 
 
 @dataclass(frozen=True)
@@ -145,8 +149,10 @@ class SuiteThrow:
     flight_time: float
 
 
-def sample_throw(rng: np.random.Generator, tier: str, ball: BallSpec = BallSpec()) -> SuiteThrow:
-    """One random throw of ``tier`` ("reach", "step" or "walk"), drawn from ``rng``."""
+def sample_throw(rng: np.random.Generator, tier: str, ball: BallSpec = BallSpec(),
+                 body: BodySpec = BodySpec.bundled()) -> SuiteThrow:
+    """One random throw of ``tier`` ("reach", "step" or "walk"), drawn from ``rng``, for a catcher of
+    ``body`` (its arrival scaled by the body's length ratio: the same draws for every body)."""
     if tier not in TIERS:
         raise ThrowError(f"unknown tier {tier!r}; choose one of {', '.join(TIERS)}")
     distance = rng.uniform(4.0, 8.0)
@@ -155,15 +161,18 @@ def sample_throw(rng: np.random.Generator, tier: str, ball: BallSpec = BallSpec(
     lo, hi = TIER_OFFSET[tier]
     side = rng.choice([-1.0, 1.0])
     depth = rng.uniform(-0.8, 0.8) if tier == "walk" else 0.0
-    arrival = np.array([side * rng.uniform(lo, hi), depth, rng.uniform(0.9, 2.0)])
+    k = body.scale
+    arrival = np.array([side * rng.uniform(lo, hi) * k, depth * k, rng.uniform(0.9, 2.0) * k])
     flight = rng.uniform(1.0, 1.8) if tier == "walk" else rng.uniform(0.8, 1.6)
     throw = ThrowSpec.aimed(release, arrival, flight, ball)
     return SuiteThrow(tier, throw, tuple(arrival), float(flight))
 
 
-def standard_suite(n: int, seed: int, tiers=TIERS, ball: BallSpec = BallSpec()) -> list[SuiteThrow]:
-    """``n`` throws cycling through ``tiers``; throw i depends only on (seed, i), so ranges shard cleanly."""
-    return [suite_throw(seed, i, tiers, ball) for i in range(n)]
+def standard_suite(n: int, seed: int, tiers=TIERS, ball: BallSpec = BallSpec(),
+                   body: BodySpec = BodySpec.bundled()) -> list[SuiteThrow]:
+    """``n`` throws cycling through ``tiers`` for a catcher of ``body``; throw i depends only on (seed, i),
+    so ranges shard cleanly."""
+    return [suite_throw(seed, i, tiers, ball, body) for i in range(n)]
 
 
 def episode_seed(seed: int, index: int) -> int:
@@ -171,7 +180,9 @@ def episode_seed(seed: int, index: int) -> int:
     return int(seed) * 100003 + int(index)
 
 
-def suite_throw(seed: int, index: int, tiers=TIERS, ball: BallSpec = BallSpec()) -> SuiteThrow:
-    """Throw ``index`` of the suite with ``seed``: its own generator seeded by (seed, index)."""
+def suite_throw(seed: int, index: int, tiers=TIERS, ball: BallSpec = BallSpec(),
+                body: BodySpec = BodySpec.bundled()) -> SuiteThrow:
+    """Throw ``index`` of the suite with ``seed`` for a catcher of ``body``: its own generator seeded by
+    (seed, index)."""
     rng = np.random.default_rng([int(seed), int(index)])
-    return sample_throw(rng, tiers[index % len(tiers)], ball)
+    return sample_throw(rng, tiers[index % len(tiers)], ball, body)

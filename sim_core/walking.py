@@ -16,6 +16,7 @@ import numpy as np
 
 from . import __version__
 from .evaluate import map_jobs
+from .bodyspec import BodySpec, scaled_gains
 from .model import BODY_NAMES, BallSpec, rest_frames
 from .result import EpisodeResult
 from .simulation import CONTROL_EVERY, Simulation, park_ball
@@ -27,12 +28,13 @@ STILL = 0.05       # m/s, a COM slower than this in double stance stands still
 STAY = 1.0         # s, a walk ends this long after it arrived (and stayed)
 WALK_TIME = 20.0   # s, a walk not at rest on its target by then has not arrived
 LONGEST = 600.0    # s, the longest walk or stand simulated
-STAND_AT = (0.0, -0.08)   # m, the target of a stand: where the settled pose stands
+STAND_AT = (0.0, -0.08)   # m, the target of a stand: where the settled pose stands (the bundled body; times l)
 FARTHEST = 20.0    # m, the farthest walk target
 
 
 def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_TIME, fps: float = 30.0,
-            gains: dict | None = None, push=None, hurry: bool = False) -> EpisodeResult:
+            gains: dict | None = None, push=None, hurry: bool = False,
+            body: BodySpec = BodySpec.bundled()) -> EpisodeResult:
     """Walk the COM to ``target`` (2,) m and stand; ``heading_deg`` the facing to end with (0 faces -Y).
     ``target`` None: stand where the settled pose stands, for ``max_time`` s. ``hurry``: with the hurried
     gait of a catcher (gains.toml [hurry]), from its ready stance. Besides arrival, the diagnostics say when
@@ -41,9 +43,10 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
+    ``body``: the catcher's bodyspec.BodySpec (``gains``, written for the bundled body, are scaled for it).
     Raises ValueError, in plain words, for a target, heading, push or max_time that cannot be simulated.
     """
-    walk = Walk(target, heading_deg, max_time=max_time, gains=gains, push=push, hurry=hurry)
+    walk = Walk(target, heading_deg, max_time=max_time, gains=gains, push=push, hurry=hurry, body=body)
     wall = time.perf_counter()
     walk.sim.run(walk, fps)
     return walk.result(fps, time.perf_counter() - wall)
@@ -69,9 +72,10 @@ class Walk:
 
     phase = "ready"
 
-    def __init__(self, target, heading_deg, *, max_time: float, gains: dict | None, push, hurry: bool):
+    def __init__(self, target, heading_deg, *, max_time: float, gains: dict | None, push, hurry: bool,
+                 body: BodySpec = BodySpec.bundled()):
         self.standing = target is None
-        self.target = np.asarray(STAND_AT if self.standing else target, float)
+        self.target = np.asarray(STAND_AT, float) * body.scale if self.standing else np.asarray(target, float)
         if self.target.shape != (2,) or not np.all(np.isfinite(self.target)):
             raise ValueError(f"walk target {self.target} must be 2 finite numbers (x, y) m")
         if np.linalg.norm(self.target) > FARTHEST:
@@ -81,7 +85,7 @@ class Walk:
         if not (isinstance(max_time, (int, float)) and 0.0 < max_time <= LONGEST):
             raise ValueError(f"walk time {max_time} s must be more than 0 and at most {LONGEST:g} s")
         self.heading_deg, self.push = heading_deg, _checked_push(push)
-        self.sim = Simulation(BallSpec(), gains or load_gains(), ready=hurry)
+        self.sim = Simulation(BallSpec(), scaled_gains(gains or load_gains(), body), ready=hurry, body=body)
         park_ball(self.sim.data, self.sim.layout)
         mujoco.mj_forward(self.sim.model, self.sim.data)
         self.sim.push = self.push
@@ -178,12 +182,14 @@ def walk_diagnostics(job: tuple) -> dict:
 
 
 def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False,
-                   jobs: int = 1) -> dict:
+                   jobs: int = 1, body: BodySpec = BodySpec.bundled()) -> dict:
     """Walk to ``n`` random targets: success and fall rates, position error, time to arrive, stance slip,
-    external force and torque use. ``jobs``: worker processes (the same result)."""
+    external force and torque use. ``jobs``: worker processes (the same result); ``body``: the catcher's
+    bodyspec.BodySpec (the targets are the same for every body)."""
     rng = np.random.default_rng(seed)
     targets = random_targets(rng, n, with_heading=with_heading)
-    walks = map_jobs(walk_diagnostics, [(target, heading, {"gains": gains}) for target, heading in targets], jobs)
+    options = {"gains": gains, "body": body}
+    walks = map_jobs(walk_diagnostics, [(target, heading, options) for target, heading in targets], jobs)
     rows = []
     for (target, heading), d in zip(targets, walks):
         ok = (not d["fell"] and d["time_to_arrive"] is not None and d["position_error"] <= ARRIVED
@@ -224,7 +230,8 @@ def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float
             "max_external_force": max(r["max_external_force"] for r in rows), "episodes": rows}
 
 
-def push_survey(forces=range(50, 501, 25), duration: float = 0.2, gains: dict | None = None) -> dict:
+def push_survey(forces=range(50, 501, 25), duration: float = 0.2, gains: dict | None = None,
+                body: BodySpec = BodySpec.bundled()) -> dict:
     """The largest push (N, for ``duration`` s at the torso) survived from the front, back, left and right
     while standing: forces are tried in increasing order until the first fall."""
     directions = {"front": (0.0, 1.0), "back": (0.0, -1.0), "left": (-1.0, 0.0), "right": (1.0, 0.0)}
@@ -233,7 +240,7 @@ def push_survey(forces=range(50, 501, 25), duration: float = 0.2, gains: dict | 
         survived = 0
         for f in forces:
             d = walk_to(None, push=(np.array([dx * f, dy * f, 0.0]), 0.5, duration), max_time=4.0,
-                        gains=gains).diagnostics
+                        gains=gains, body=body).diagnostics
             if d["fell"]:
                 break
             survived = f
