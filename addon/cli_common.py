@@ -73,8 +73,10 @@ def add_throw(p) -> None:
 
 
 def add_sim(p, *, seed_help="simulation seed") -> None:
-    """--strategy, --seed, --fps, --schedule and --policy (``sim_core.cli_args``)."""
-    add_config_args(p, f_max=False, seed_help=seed_help)
+    """--strategy, --seed, --fps, --schedule and --policy (``sim_core.cli_args``). No body options: these
+    commands bake onto the bundled catcher rig, whose bones are the bundled body's (another body is
+    simulated with ``python -m sim_core ... --height/--body``, or measured from the animator's rig)."""
+    add_config_args(p, f_max=False, body=False, seed_help=seed_help)
 
 
 def add_render(p, *, default_res="640x360") -> None:

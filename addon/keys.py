@@ -189,8 +189,11 @@ def plan_take(result, scene, *, frame_start: int | None = None, name: str | None
                     catch_frame=None if catch_index is None else frame_start + catch_index)
 
 
-def result_info(result, plan: TakePlan) -> dict:
-    """The ``catch_motion_result`` object stored on the take's action."""
+def result_info(result, plan: TakePlan, body=None) -> dict:
+    """The ``catch_motion_result`` object stored on the take's action; ``body``: the BodySpec the catch
+    was simulated with (None: the bundled catcher), stored as ``body`` (``BodySpec.summary``)."""
+    from ..sim_core.bodyspec import BodySpec
+
     return {
         "take": plan.name,
         "outcome": result.outcome,
@@ -205,6 +208,7 @@ def result_info(result, plan: TakePlan) -> dict:
         "policy": result.policy,
         "version": addon_version(),
         "sim_version": result.version,
+        "body": (BodySpec.bundled() if body is None else body).summary(),
     }
 
 

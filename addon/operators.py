@@ -91,7 +91,8 @@ def bake_request(context, armature, request, rig):
     from .retarget import apply
     take = apply.bake_retargeted_take(armature, result, rig.bones, preset_key=rig.key,
                                       properties=rig.properties, scene=context.scene, context=context,
-                                      frame=rig.frame, options=rig.options, key_tolerance=rig.key_tolerance)
+                                      frame=rig.frame, options=rig.options, key_tolerance=rig.key_tolerance,
+                                      body=rig.body)
     return take, result
 
 

@@ -7,6 +7,43 @@ import bpy
 from .takes import draw_takes
 
 
+def draw_body(layout, context, armature) -> None:
+    """The "Body" box: the simulated body's height and mass, read from the rig (or the bundled
+    catcher's), with the Height and Mass overrides; a rig that cannot be measured shows why."""
+    from .request import rig_body
+    from .scene_setup import describe_error, is_bundled_rig
+
+    settings = context.scene.catch_motion
+    box = layout.box()
+    box.label(text="Body", icon='OUTLINER_OB_ARMATURE')
+    if is_bundled_rig(armature):
+        box.label(text="Bundled catcher: 1.75 m, 70 kg")
+        return
+    box.prop(settings, "body_from_rig")
+    if not settings.body_from_rig:
+        box.label(text="Bundled catcher: 1.75 m, 70 kg, fitted to the rig")
+        return
+    try:
+        from .retarget import rig_map
+        _, bones, _ = rig_map.resolve(armature)
+        body = rig_body(context, armature, bones)
+    except ValueError as e:
+        box.label(text=describe_error(e)[:90], icon='ERROR')
+        body = None
+    if body is not None:
+        spec, m = body.spec, body.measured
+        box.label(text=f"Height {spec.height:.2f} m ({'override' if settings.use_body_height else 'from the rig'}), "
+                       f"mass {spec.mass:.1f} kg ({'override' if settings.use_body_mass else 'BMI 22'})")
+        if settings.use_body_height:
+            box.label(text=f"The rig measures {m.height:.2f} m head to sole")
+    for use, value in (("use_body_height", "body_height"), ("use_body_mass", "body_mass")):
+        row = box.row(heading=settings.bl_rna.properties[value].name)
+        row.prop(settings, use, text="")
+        sub = row.row()
+        sub.active = getattr(settings, use)
+        sub.prop(settings, value, text="")
+
+
 class CATCH_MOTION_PT_catch(bpy.types.Panel):
     """Set up a throw, preview it and generate the catch"""
 
@@ -41,6 +78,9 @@ class CATCH_MOTION_PT_catch(bpy.types.Panel):
         box.prop(settings, "f_max")
         box.prop(settings, "seed")
         box.label(text=f"Frame rate: {context.scene.render.fps / context.scene.render.fps_base:g} fps (scene)")
+
+        if active is not None and active.type == 'ARMATURE':
+            draw_body(layout, context, active)
 
         row = layout.row(align=True)
         row.operator("catch_motion.preview_throw", icon='HIDE_OFF')

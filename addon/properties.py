@@ -8,7 +8,7 @@ gets a message that says what is wrong instead of being silently clamped.
 from __future__ import annotations
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
 
 STRATEGY_ITEMS = (
     ('AUTO', "Auto", "Let the planner choose the hand(s)"),
@@ -45,6 +45,24 @@ class CatchSettings(bpy.types.PropertyGroup):
     seed: IntProperty(
         name="Seed", default=0, min=0,
         description="Random seed of the simulation (the same seed gives the same take)")
+
+    # The simulated body on a rig other than the bundled catcher (request.rig_body).
+    body_from_rig: BoolProperty(
+        name="Body from Rig", default=True,
+        description="Simulate the catch with a body of the rig's own height and segment lengths, measured "
+                    "through its bone map (off: the bundled 1.75 m catcher, fitted to the rig afterwards)")
+    use_body_height: BoolProperty(
+        name="Override Height", default=False,
+        description="Use the Height below instead of the rig's measured height (the rig's proportions stay)")
+    body_height: FloatProperty(
+        name="Height", default=1.75, soft_min=1.2, soft_max=2.3, precision=2, unit='LENGTH',
+        description="Height of the simulated body in m, head to sole (1.2 to 2.3 m)")
+    use_body_mass: BoolProperty(
+        name="Override Mass", default=False,
+        description="Use the Mass below instead of BMI 22 (22 kg/m^2 x height^2: a rig has no mass)")
+    body_mass: FloatProperty(
+        name="Mass", default=70.0, soft_min=30.0, soft_max=200.0, precision=1, unit='MASS',
+        description="Mass of the simulated body in kg (30 to 200 kg)")
 
     # What the panel shows (written by the operators).
     plan_text: StringProperty(name="Plan", default="", description="Result of the last preview")

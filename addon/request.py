@@ -2,7 +2,9 @@
 
 ``catch_request(context)`` gives, for the active armature, the ``CatchRequest`` (``ThrowSpec``,
 ``CatchConfig``, seed) and, for a rig other than the bundled catcher, the ``RetargetTarget`` (bone map,
-catcher frame, retarget options). Every check runs here, before any Blender data is made, and a failed
+catcher frame, retarget options, the body). A foreign rig is simulated with a body of its own size and
+proportions (``rig_body``: measured through its bone map, Height and Mass overridable in the panel), so
+its take needs no kinematic lean; the bundled rig keeps the bundled body. Every check runs here, before any Blender data is made, and a failed
 check raises ``CatchInputError`` (a ValueError) whose message uses the panel's names and says what to do.
 ``describe_error`` turns any ValueError (sim_core's included) into the one line the panel shows.
 
@@ -13,6 +15,7 @@ handed to sim_core is converted into it, so the armature may be moved, turned ab
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from dataclasses import dataclass
@@ -43,7 +46,8 @@ class CatchRequest:
 @dataclass(frozen=True)
 class RetargetTarget:
     """How a foreign rig is baked: preset key, bones body -> rig bone, preset properties, the rig's
-    catcher frame (world Matrix), retarget options and key tolerance."""
+    catcher frame (world Matrix), retarget options, key tolerance and the BodySpec simulated (None: the
+    bundled catcher's, when Body from Rig is off)."""
 
     key: str
     bones: dict
@@ -51,6 +55,7 @@ class RetargetTarget:
     frame: object
     options: object
     key_tolerance: float
+    body: object = None
 
 
 # ---- the armature ---------------------------------------------------------------------------------
@@ -187,38 +192,97 @@ def catch_config(scene, settings, **fields) -> CatchConfig:
     return CatchConfig(**{name: value for name, (value, _, _) in labels.items()}, **fields)
 
 
-def request_from_settings(context, armature, *, frame=None) -> CatchRequest:
+def request_from_settings(context, armature, *, frame=None, body=None) -> CatchRequest:
     """Read ``scene.catch_motion`` into a checked CatchRequest (raises ValueError with a user message).
-    ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space)."""
+    ``frame``: the catcher frame's world matrix for a retargeted rig (default: the armature's space);
+    ``body``: the BodySpec to simulate (default: the bundled catcher's)."""
     scene = context.scene
     settings = scene.catch_motion
     context.view_layer.update()  # matrix_world of objects moved by scripts since the last redraw
     throw = throw_from_objects(armature, settings.thrower, settings.target,
                                flight_time=settings.flight_time, ball_mass=settings.ball_mass,
                                ball_radius=settings.ball_radius, frame=frame)
-    config = catch_config(scene, settings, **schedule_options(scene))
+    config = catch_config(scene, settings, **schedule_options(scene), **({} if body is None else {"body": body}))
     return CatchRequest(throw=throw, config=config, seed=int(settings.seed))
 
 
 # ---- a foreign rig ------------------------------------------------------------------------------
 
+@dataclass(frozen=True)
+class RigBody:
+    """The body of a foreign rig: ``spec`` (BodySpec) and ``measured`` (``measure.RigMeasure``)."""
+
+    spec: object
+    measured: object
+
+
+def _body_labels(settings, armature, m) -> dict:
+    """BodySpec field -> how the panel names it with its value."""
+    labels = {"height": (f"Height {settings.body_height:.2f} m" if settings.use_body_height else
+                         f"The height of '{armature.name}' ({m.height:.2f} m, head to sole)"),
+              "mass": f"Mass {settings.body_mass:.1f} kg" if settings.use_body_mass else "Mass (BMI 22)"}
+    for name, value in m.lengths.items():
+        labels[name] = f"The {name.replace('_', ' ')} of '{armature.name}' ({value:.3f} m)"
+    return labels
+
+
+def rig_body(context, armature, bones: dict) -> RigBody:
+    """Measure ``armature`` through ``bones`` (body -> rig bone) and build its BodySpec with the panel's
+    Height and Mass overrides. CatchInputError in the panel's words: a bone of zero length, or a value
+    out of the body's range ("The height of 'Hero' (2.61 m, head to sole) must be ...; scale the
+    armature or override Height in Catch > Body")."""
+    from .retarget import apply, measure
+
+    settings = context.scene.catch_motion
+    try:
+        m = measure.measure(apply.rig_points(armature, bones))
+    except measure.RigBodyError as e:
+        raise CatchInputError(f"Cannot measure the body of '{armature.name}': {e}; fix the rig or its bone map "
+                              "in Catch > Retarget, or turn off Body from Rig") from None
+    labels = _body_labels(settings, armature, m)
+    try:
+        spec = measure.body_spec(m, height=settings.body_height if settings.use_body_height else None,
+                                 mass=settings.body_mass if settings.use_body_mass else None)
+    except ValueError as e:
+        text = str(e)                     # BodySpec's: "body height 2.6 m is outside 1.2-2.3 m ..."
+        field = next((f for f in labels if text.startswith(f"body {f} ")), None)
+        at = max(text.find(" is outside "), text.find(" must be "))
+        requirement = text[at + 1:] if field and at >= 0 else f"is refused: {text}"
+        label = labels.get(field, f"The body of '{armature.name}'")
+        hint = ("; scale the armature or override Height in Catch > Body" if field != "mass"
+                else "; override Mass in Catch > Body")
+        raise CatchInputError(f"{label} {requirement}{hint}") from None
+    return RigBody(spec=spec, measured=m)
+
+
 def catcher_frame_of(context, armature):
-    """(world Matrix of ``armature``'s catcher frame, RetargetTarget or None for the bundled rig)."""
+    """(world Matrix of ``armature``'s catcher frame, RetargetTarget or None for the bundled rig). With
+    Body from Rig (the default) the frame's floor is the rig's sole and the target carries the rig's
+    body, retargeted without a lean."""
     if is_bundled_rig(armature):
         return armature.matrix_world.copy(), None
     from .retarget import apply, rig_map
     key, bones, props = rig_map.resolve(armature)
     options, tolerance = rig_map.options_of(armature)
     context.view_layer.update()
-    frame = apply.catcher_frame(armature, bones)
-    return frame, RetargetTarget(key, bones, props, frame, options, tolerance)
+    body = None
+    if context.scene.catch_motion.body_from_rig:
+        rb = rig_body(context, armature, bones)
+        body = rb.spec
+        frame = apply.catcher_frame(armature, bones, floor=rb.measured.sole)
+        options = dataclasses.replace(options, reach_assist=False)
+    else:
+        frame = apply.catcher_frame(armature, bones)
+    return frame, RetargetTarget(key, bones, props, frame, options, tolerance, body)
 
 
 def catch_request(context):
     """(armature, CatchRequest, RetargetTarget or None) for the active armature: the bundled rig is the
-    catcher itself (None); any other armature is retargeted through its preset. Raises ValueError with a
-    user message (missing bones included) before anything is created."""
+    catcher itself (None); any other armature is retargeted through its preset, simulated with its own
+    body. Raises ValueError with a user message (missing bones, a body out of range included) before
+    anything is created."""
     armature = check_armature(context.view_layer.objects.active, require_bones=False)
     _, rig = catcher_frame_of(context, armature)
     frame = None if rig is None else rig.frame
-    return armature, request_from_settings(context, armature, frame=frame), rig
+    body = None if rig is None else rig.body
+    return armature, request_from_settings(context, armature, frame=frame, body=body), rig

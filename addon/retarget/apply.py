@@ -41,10 +41,12 @@ def _levels() -> list:
 LEVELS = _levels()
 
 
-@functools.lru_cache(maxsize=1)
-def source_tails() -> np.ndarray:
-    """(15, 3) tails of the bundled rig's bones at rest (for hand, foot and head directions)."""
-    return np.array([b["tail"] for b in skeleton(load_model())], dtype=float)
+@functools.lru_cache(maxsize=8)
+def source_tails(body=None) -> np.ndarray:
+    """(15, 3) tails of the simulated body's bones at rest (for hand, foot and head directions and the
+    hand length); ``body``: its BodySpec, None for the bundled catcher."""
+    model = load_model() if body is None else load_model(body=body)
+    return np.array([b["tail"] for b in skeleton(model)], dtype=float)
 
 
 def _np(m) -> np.ndarray:
@@ -278,7 +280,7 @@ def channel_curves(armature, bones: dict, channels: dict, frames: np.ndarray, *,
 def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "", properties: dict | None = None,
                          scene=None, context=None, frame: Matrix | None = None, frame_start: int | None = None,
                          name: str | None = None, options: solve.RetargetOptions = solve.RetargetOptions(),
-                         key_tolerance: float = 0.0) -> keys.Take:
+                         key_tolerance: float = 0.0, body=None) -> keys.Take:
     """Bake ``result`` onto the foreign ``armature`` as a new take (action, ball, markers); returns the Take.
 
     bones: body -> bone name of the rig (all 15, see ``presets.match``); properties: the preset's
@@ -296,11 +298,12 @@ def bake_retargeted_take(armature, result, bones: dict, *, preset_key: str = "",
     if not (math.isfinite(key_tolerance) and key_tolerance >= 0):
         raise ValueError(f"key tolerance {key_tolerance!r} must be 0 or more")
     frame = frame if frame is not None else catcher_frame(armature, bones)
-    poses, channels, errors = _solve_on_rest(armature, result, bones, frame, properties or {}, context, options)
+    poses, channels, errors = _solve_on_rest(armature, result, bones, frame, properties or {}, context, options,
+                                             body)
     action = keys.new_take_action(plan, armature, channel_curves(armature, bones, channels, plan.frames,
                                                                  tolerance=key_tolerance, properties=properties))
     action[RETARGET_PROPERTY] = preset_key
-    info = keys.result_info(result, plan)
+    info = keys.result_info(result, plan, body)
     info["retarget"] = {"preset": preset_key, "bones": dict(bones), "root_scale": round(poses.scale, 4),
                         "hand_to_ball": list(poses.ik_sides), "key_tolerance": key_tolerance,
                         "proportions": poses.proportions, "max_lean_deg": round(math.degrees(poses.max_lean), 2),
@@ -330,7 +333,7 @@ def _rest_mapped_channels(armature, bones: dict, properties: dict) -> dict:
     return saved
 
 
-def _solve_on_rest(armature, result, bones: dict, frame: Matrix, properties: dict, context, options):
+def _solve_on_rest(armature, result, bones: dict, frame: Matrix, properties: dict, context, options, body):
     """(solve.Retargeted, local channels, body -> joint error m) of ``result`` on the rig, solved with the
     previous take unassigned (it must not drive the bones meanwhile) and the mapped channels at rest. On an
     error the rig is left on its previous take."""
@@ -340,7 +343,7 @@ def _solve_on_rest(armature, result, bones: dict, frame: Matrix, properties: dic
     saved_props = _rest_mapped_channels(armature, bones, properties)
     context.view_layer.update()
     try:
-        poses = solve.retarget(result, rig_rest(armature, bones, frame, posed=True), source_tails(), options)
+        poses = solve.retarget(result, rig_rest(armature, bones, frame, posed=True), source_tails(body), options)
         errors = {}
         channels = solve_local_poses(armature, bones, poses, frame, context=context, errors=errors)
     except Exception:

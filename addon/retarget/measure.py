@@ -14,9 +14,14 @@ rigs/bonemaps/README.md):
 - ``shoulder_width`` and ``hip_width``: shoulder joint to shoulder joint, hip joint to hip joint;
 - ``trunk``: the hips' midpoint to the shoulders' midpoint; ``neck``: the shoulders' midpoint to the
   head bone's joint;
-- ``height``: vertex to sole, the highest point of the head's bones (the bones that start at the head
-  joint and their children) above the lowest point of the feet's bones (likewise from the ankles).
+- ``height``: vertex to sole standing: the highest point of the head's bones (the bones that start at
+  the head joint and their children) above the hips, plus thigh and shin, plus the ankle above the lowest
+  point of its foot's bones (likewise from the ankle). For a rig standing straight this is the head's top
+  above the lowest foot point; the legs are taken along their bones so that a rest pose with splayed
+  legs (a BVH import's) still gives the standing height. ``sole`` is that lowest foot point.
 - ``foot`` is not measured: rigs rarely have a bone at the heel, so it comes from the height (Winter).
+
+A measured length that BodySpec finds implausible for the height is left to Winter (``body_spec``).
 """
 
 from __future__ import annotations
@@ -110,9 +115,10 @@ def measure(points: RigPoints) -> RigMeasure:
     feet = [np.vstack([np.asarray(points.feet.get(s, np.empty((0, 3))), float).reshape(-1, 3), j[f"foot.{s}"][None]])
             for s in SIDES]
     sole = float(min(f[:, 2].min() for f in feet))
-    height = top - sole
-    if not height > 0:
-        raise RigBodyError(f"the rig's head ('{points.bones['head']}') is not above its feet")
+    ankle = float(np.mean([j[f"foot.{s}"][2] - f[:, 2].min() for s, f in zip(SIDES, feet)]))
+    height = (top - hips[2]) + lengths["thigh"] + lengths["shin"] + ankle
+    if not top - hips[2] > 0:
+        raise RigBodyError(f"the rig's head ('{points.bones['head']}') is not above its hips")
     return RigMeasure(lengths=lengths, height=height, sole=sole)
 
 
@@ -123,14 +129,34 @@ def default_mass(height: float) -> float:
 
 def body_spec(m: RigMeasure, *, height: float | None = None, mass: float | None = None):
     """The BodySpec of a measured rig. ``height`` (m) overrides the measured height and scales every
-    measured length with it (the rig's proportions stay); ``mass`` (kg) overrides BMI 22. ValueError
-    (BodySpec's, naming the field and its allowed range) if a value is out of range."""
+    measured length with it (the rig's proportions stay); ``mass`` (kg) overrides BMI 22. A length outside
+    BodySpec's plausible range for the height (a mocap skeleton's stub of a hand, its hip joints set wide)
+    is left to Winter (source "winter"; ``implausible`` lists them). ValueError (BodySpec's, naming the
+    field and its allowed range) if the height or mass is out of range."""
     from ...sim_core.bodyspec import BodySpec
 
     h = m.height if height is None else float(height)
     k = h / m.height
-    source = {name: "rig" for name in SEGMENTS}
+    lengths = {name: round(k * v, 4) for name, v in m.lengths.items()}
+    source = {name: "rig" for name in lengths}
+    for name in implausible(lengths, h):
+        del lengths[name]
+        source[name] = "winter"
     source.update(height="rig" if height is None else "user", mass="default" if mass is None else "user",
                   foot="winter")
-    return BodySpec(height=round(h, 4), mass=default_mass(h) if mass is None else float(mass),
-                    **{name: round(k * v, 4) for name, v in m.lengths.items()}, source=source)
+    return BodySpec(height=round(h, 4), mass=default_mass(h) if mass is None else float(mass), **lengths,
+                    source=source)
+
+
+def implausible(lengths: dict, height: float) -> list:
+    """The fields of ``lengths`` (field -> m) outside BodySpec's plausible range for ``height`` m."""
+    from ...sim_core.bodyspec import HEIGHT_RANGE, PLAUSIBLE, winter
+
+    if not HEIGHT_RANGE[0] <= height <= HEIGHT_RANGE[1]:
+        return []                   # the height itself is refused, with its own message
+    out = []
+    for name, value in lengths.items():
+        lo, hi = (f * winter(name, height) for f in PLAUSIBLE[name])
+        if not round(lo, 3) <= value <= round(hi, 3):
+            out.append(name)
+    return out

@@ -22,9 +22,10 @@ in the plane of the rotated chain; foot and hand keep their world rotation):
 - feet: each ankle goes to P_ankle + s (p_ankle(t) - P0_ankle), so a planted catcher foot stays planted;
 - catching hand(s): from the start of the reaching phase to the catch the wrist blends from its rotated
   position to the catcher's wrist shifted towards the ball by the hand-length ratio, so the ball sits in
-  the rig's palm where it sat in the catcher's hand. Where the rig's arm is too short for that goal the
-  torso leans towards it about the waist first (at most 30 degrees, ``reach_assist``). A missed ball is
-  not chased.
+  the rig's palm where it sat in the catcher's hand. When the catch was simulated with another body than
+  the rig's own (``RetargetOptions.reach_assist``) and the rig's arm is too short for that goal, the torso
+  leans towards it about the waist first (at most 30 degrees, ``reach_assist``): that lean is kinematic,
+  so a body built from the rig (``measure``) is retargeted without it. A missed ball is not chased.
 """
 
 from __future__ import annotations
@@ -54,12 +55,16 @@ class RetargetOptions:
     align_rest: bring the catcher's rest posture to the rig's (arms down vs. T/A pose) per limb.
     pin_feet: leg IK so the rig's ankles follow the catcher's (scaled), keeping planted feet planted.
     hand_to_ball: arm IK on the catching hand(s) so the ball ends in the rig's palm.
+    reach_assist: lean the torso where the rig's arm is too short for the hand's goal (``reach_assist``);
+    only for a catch simulated with another body than the rig's (a body built from the rig has its reach,
+    so no lean is added).
     """
 
     root_scale: float | None = None
     align_rest: bool = True
     pin_feet: bool = True
     hand_to_ball: bool = True
+    reach_assist: bool = True
 
 
 @dataclass(frozen=True)
@@ -305,7 +310,7 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
             ratio = hand_length(rig.rest_heads, rig.tails, side) / hand_length(pos0, source_tails, side)
             at_ball = pos[:, i] + (1.0 - ratio) * (q[:, i] @ contact)
             goals[side] = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
-        lean = reach_assist(heads, goals, rig)
+        lean = reach_assist(heads, goals, rig) if options.reach_assist else None
         if lean is not None:
             max_lean = float(np.max(np.arccos(np.clip((np.trace(lean, axis1=1, axis2=2) - 1.0) / 2.0, -1, 1))))
             rot[:, torso] = lean @ rot[:, torso]

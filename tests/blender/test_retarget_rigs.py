@@ -45,17 +45,16 @@ def segment_distance(p, a, b) -> float:
 
 
 def place_throw(context, armature, arrival, *, release=(0.0, -6.0, 1.6)):
-    """Thrower and target empties at catcher-frame points of ``armature`` (its catcher frame)."""
+    """Thrower and target empties at catcher-frame points of ``armature`` (its catcher frame as Generate
+    Catch uses it, the floor on the rig's sole)."""
     import importlib
 
     import bpy
     from mathutils import Vector
 
-    apply = importlib.import_module(ADDON_MODULE + ".addon.retarget.apply")
-    ui = importlib.import_module(ADDON_MODULE + ".addon.retarget.ui")
+    request = importlib.import_module(ADDON_MODULE + ".addon.request")
     context.view_layer.update()
-    _, bones, _ = ui.resolve(armature)
-    frame = apply.catcher_frame(armature, bones)
+    frame, _ = request.catcher_frame_of(context, armature)
     empties = []
     for name, p in (("Thrower", release), ("Target", arrival)):
         e = bpy.data.objects.new(name, None)
@@ -336,9 +335,9 @@ def test_preview_and_throw_objects_on_a_foreign_rig(bpy_session, catch_addon):
     bpy.ops.wm.read_homefile(use_empty=True)
     context = bpy.context
     rig = mixamo_armature(context, location=(-2.0, 3.0, 0.0), yaw_deg=-60.0)
-    apply = importlib.import_module(ADDON_MODULE + ".addon.retarget.apply")
-    ui = importlib.import_module(ADDON_MODULE + ".addon.retarget.ui")
-    frame = apply.catcher_frame(rig, ui.resolve(rig)[1])
+    request = importlib.import_module(ADDON_MODULE + ".addon.request")
+    frame, _ = request.catcher_frame_of(context, rig)
+    assert abs(frame.translation.z - 0.01) < 1e-4                # the floor on the rig's toe tips
     forward = -np.array(frame.col[1][:3])
     yaw = math.radians(-60.0)                                # the rig faces its turned -Y
     assert np.dot(forward, (math.sin(yaw), -math.cos(yaw), 0.0)) > 0.999
