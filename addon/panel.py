@@ -36,6 +36,9 @@ def draw_body(layout, context, armature) -> None:
                        f"mass {spec.mass:.1f} kg ({'override' if settings.use_body_mass else 'BMI 22'})")
         if settings.use_body_height:
             box.label(text=f"The rig measures {m.height:.2f} m head to sole")
+        guessed = [n.replace("_", " ") for n, v in spec.source.items() if v == "winter" and n != "foot"]
+        if guessed:
+            box.label(text=f"Winter's {', '.join(guessed)} (the rig's is implausible)", icon='INFO')
     for use, value in (("use_body_height", "body_height"), ("use_body_mass", "body_mass")):
         row = box.row(heading=settings.bl_rna.properties[value].name)
         row.prop(settings, use, text="")

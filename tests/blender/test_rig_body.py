@@ -201,3 +201,54 @@ def test_measure_math():
     spec = measure.body_spec(m, height=1.62)
     assert spec.height == 1.62 and spec.thigh == pytest.approx(0.45 * 0.9)
     assert spec.mass == pytest.approx(22.0 * 1.62 ** 2, abs=0.05)
+
+
+def panel_text(context) -> dict:
+    """Draw the Catch panel into a recording layout: {"labels": [...], "props": [...]}."""
+    from bl_ext.dev.catch_motion.addon.panel import CATCH_MOTION_PT_catch
+
+    seen = {"labels": [], "props": []}
+
+    class Layout:
+        use_property_split = use_property_decorate = False
+        active = True
+
+        def __getattr__(self, name):
+            return lambda *a, **k: self
+
+        def label(self, text="", **kw):
+            seen["labels"].append(text)
+            return self
+
+        def prop(self, data, name, **kw):
+            assert name in data.bl_rna.properties, name
+            seen["props"].append(name)
+            return self
+
+    class Panel:
+        layout = Layout()
+
+    CATCH_MOTION_PT_catch.draw(Panel(), context)
+    return seen
+
+
+def test_panel_shows_the_rig_body(bpy_session, catch_addon):
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    rig = mixamo_armature(context)
+    context.view_layer.objects.active = rig
+    shown = panel_text(context)
+    assert "Height 1.74 m (from the rig), mass 66.7 kg (BMI 22)" in shown["labels"], shown
+    assert {"body_from_rig", "use_body_height", "body_height", "use_body_mass", "body_mass"} <= set(shown["props"])
+    settings = context.scene.catch_motion
+    settings.use_body_height, settings.body_height = True, 1.8
+    shown = panel_text(context)
+    assert "Height 1.80 m (override), mass 71.3 kg (BMI 22)" in shown["labels"], shown
+    assert "The rig measures 1.74 m head to sole" in shown["labels"]
+    settings.body_height = 2.5
+    shown = panel_text(context)
+    assert any("Height 2.50 m is outside 1.2-2.3 m" in t for t in shown["labels"]), shown
+    settings.use_body_height = False
+    assert bpy.ops.catch_motion.add_catcher() == {'FINISHED'}
+    assert "Bundled catcher: 1.75 m, 70 kg" in panel_text(context)["labels"]

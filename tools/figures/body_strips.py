@@ -32,6 +32,8 @@ import retargeting  # noqa: E402  (tools/figures/retargeting.py: the Rigify rig 
 ROOT = Path(bpy_bootstrap.REPO_ROOT)
 PKG = bpy_bootstrap.ADDON_MODULE
 BUNDLED_HEIGHT = 1.75
+REFERENCE_SIDEWAYS = 1.2    # m, the reference catcher beside the character, on the side away from the ball
+REFERENCE_BEHIND = 0.5      # m, and behind it
 
 
 def rig_height(rig) -> float:
@@ -88,7 +90,8 @@ def main(argv=None) -> int:
     # The bundled 1.75 m catcher beside the character, at rest, for scale.
     scene_setup = importlib.import_module(PKG + ".addon.scene_setup")
     side = -1.0 if info["strategy"] != "left" else 1.0
-    ref = scene_setup.add_catcher(context, location=tuple(frame @ Vector((-side * 1.1, 0.3, 0.0))), name="Reference")
+    ref_at = Vector((-side * REFERENCE_SIDEWAYS, REFERENCE_BEHIND, 0.0))     # catcher frame, m
+    ref = scene_setup.add_catcher(context, location=tuple(frame @ ref_at), name="Reference")
     for obj in (ref.thrower, ref.target):
         bpy.data.objects.remove(obj)
     ref.armature.rotation_euler = frame.to_euler()
@@ -102,7 +105,8 @@ def main(argv=None) -> int:
                                span=0.9)
     rot = np.array(frame.to_3x3(), dtype=float)
     points = render.framing_points(unit, result, None, 0.9)
-    points = np.vstack([points, [list(frame @ Vector((-side * 1.1, 0.3, h))) for h in (0.0, BUNDLED_HEIGHT)]])
+    points = np.vstack([points, [list(frame @ (ref_at + Vector((dx, 0.0, h)))) for dx in (-0.35, 0.35)
+                                 for h in (0.0, BUNDLED_HEIGHT + 0.1)]])
     render.frame_camera(stage.camera, points, width / height, direction=(0.55 * side, -1.0, 0.22), rotation=rot)
     view = stage.camera.data.ortho_scale
     stage.caption.data.size = 0.05 * view
@@ -118,7 +122,7 @@ def main(argv=None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="catch_motion_strip_"))
     paths = render.render_frames(
         scene, frames, tmp, stage=stage,
-        caption=lambda f: f"{body['height']:.2f} m  frame {f}" + (f"  {labels[f]}" if f in labels else ""))
+        caption=lambda f: f"{body['height']:.2f} m body  frame {f}" + (f"  {labels[f]}" if f in labels else ""))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     render.strip_image(paths, args.out)
     print(json.dumps({"take": info["take"], "outcome": info["outcome"], "strategy": info["strategy"],
