@@ -101,7 +101,7 @@ def check_take(context, take, *, hand_bones, foot_bones, mapped):
     info = take["info"]
     assert info["outcome"] == "caught", info
     assert info["retarget"]["bones"] == mapped
-    # the rig put every joint in place: within 2 cm (a leaning reach puts Rigify's hand 1.2 cm off)
+    # the rig put every joint in place: within 2 cm (Rigify's FK hand and arm controls come out 1.2 cm off)
     assert info["retarget"]["max_joint_error"] < 0.02, info["retarget"]
     paths = keyed_paths(take["action"])
     n = len(take["frames"])

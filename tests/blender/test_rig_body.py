@@ -252,3 +252,21 @@ def test_panel_shows_the_rig_body(bpy_session, catch_addon):
     settings.use_body_height = False
     assert bpy.ops.catch_motion.add_catcher() == {'FINISHED'}
     assert "Bundled catcher: 1.75 m, 70 kg" in panel_text(context)["labels"]
+
+
+def test_a_step_catch_leans_only_without_the_rig_body(bpy_session, catch_addon, rigify_blend):
+    """A throw 1 m to the side of the metarig: its own body catches it with no lean; the bundled body's
+    motion, fitted to the rig's relatively shorter arm, needs the kinematic lean (``reach_assist``)."""
+    bpy = bpy_session
+    lean = {}
+    for from_rig in (True, False):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        context = bpy.context
+        rig = append_rig(bpy, context, rigify_blend, "RigifyRig")
+        context.scene.catch_motion.body_from_rig = from_rig
+        place_throw(context, rig, (-1.0, 0.0, 1.2))
+        take = generate_on(context, rig)
+        assert take["info"]["outcome"] == "caught", take["info"]
+        lean[from_rig] = take["info"]["retarget"]["max_lean_deg"]
+        assert take["info"]["body"]["height"] == pytest.approx(1.983 if from_rig else 1.75, abs=0.002)
+    assert lean[True] == 0.0 and lean[False] > 5.0, lean

@@ -121,8 +121,6 @@ def main(argv=None) -> int:
     bpy = _setup_bpy()
     from mathutils import Matrix, Vector
 
-    apply = importlib.import_module(PKG + ".addon.retarget.apply")
-    ui = importlib.import_module(PKG + ".addon.retarget.ui")
     render = importlib.import_module(PKG + ".addon.render")
     episode = importlib.import_module(PKG + ".sim_core.episode")
     request_builder = importlib.import_module(PKG + ".addon.request")
@@ -132,8 +130,7 @@ def main(argv=None) -> int:
     context = bpy.context
     scene = context.scene
     scene.render.fps = 30
-    _, bones, _ = ui.resolve(rig)
-    frame = apply.catcher_frame(rig, bones)
+    frame, _ = request_builder.catcher_frame_of(context, rig)
     for name, p in (("Thrower", (0.0, -6.0, 1.7)), ("Target", args.arrival)):
         e = bpy.data.objects.new(name, None)
         e.location = frame @ Vector(p)
@@ -145,7 +142,7 @@ def main(argv=None) -> int:
     info = json.loads(rig.animation_data.action["catch_motion_result"])
 
     # The same simulation again (deterministic) for the stage's framing.
-    request = request_builder.request_from_settings(context, rig, frame=frame)
+    _, request, _ = request_builder.catch_request(context)
     result = episode.simulate(request.throw, request.config, seed=request.seed)
     scale = info["retarget"]["root_scale"]
     framer = bpy.data.objects.new("Catch Frame (scaled)", None)
