@@ -30,10 +30,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ...sim_core.bodyspec import BMI, HEIGHT_RANGE, PLAUSIBLE, SEGMENTS, BodySpec, winter
+
 SIDES = ("L", "R")
-SEGMENTS = ("upper_arm", "forearm", "hand", "thigh", "shin", "shoulder_width", "hip_width", "trunk", "neck")
+MEASURED = tuple(n for n in SEGMENTS if n != "foot")    # the BodySpec lengths a rig gives
 MIN_SEGMENT = 0.005     # m: a measured length below this means two mapped joints sit at one place
-BMI = 22.0              # kg/m^2: a rig has no mass; the default mass is BMI x height^2
 
 CHAINS = {"upper_arm": ("upper_arm", "forearm"), "forearm": ("forearm", "hand"),
           "thigh": ("thigh", "shin"), "shin": ("shin", "foot")}
@@ -60,8 +61,8 @@ class RigPoints:
 
 @dataclass(frozen=True)
 class RigMeasure:
-    """What ``measure`` found: ``lengths`` field -> m (the BodySpec's segment fields), ``height`` m
-    (vertex to sole), ``sole`` m (z of the lowest foot point in the points' axes)."""
+    """What ``measure`` found: ``lengths`` field -> m (the BodySpec's MEASURED fields), ``height`` m
+    (vertex to sole, standing), ``sole`` m (z of the lowest foot point in the points' axes)."""
 
     lengths: dict
     height: float
@@ -86,8 +87,8 @@ def _midpoint(points: RigPoints, body: str) -> np.ndarray:
 
 
 def measure(points: RigPoints) -> RigMeasure:
-    """Segment lengths, height and sole of a rig (see the module docstring); RigBodyError for a bone of
-    zero length or a rig whose head is not above its feet."""
+    """Segment lengths, height and sole of a rig (see the module docstring); RigBodyError for a segment
+    of zero length or a rig whose head is not above its hips."""
     j = {k: np.asarray(v, float) for k, v in points.joints.items()}
     lengths = {}
     for name, (bone, child) in CHAINS.items():
@@ -123,7 +124,7 @@ def measure(points: RigPoints) -> RigMeasure:
 
 
 def default_mass(height: float) -> float:
-    """kg: BMI 22 x height^2 (height in m), rounded to 0.1 kg."""
+    """kg: a rig has no mass; BMI 22 x height^2 (height in m), rounded to 0.1 kg."""
     return round(BMI * height * height, 1)
 
 
@@ -132,9 +133,7 @@ def body_spec(m: RigMeasure, *, height: float | None = None, mass: float | None 
     measured length with it (the rig's proportions stay); ``mass`` (kg) overrides BMI 22. A length outside
     BodySpec's plausible range for the height (a mocap skeleton's stub of a hand, its hip joints set wide)
     is left to Winter (source "winter"; ``implausible`` lists them). ValueError (BodySpec's, naming the
-    field and its allowed range) if the height or mass is out of range."""
-    from ...sim_core.bodyspec import BodySpec
-
+    field and its allowed range) if the height or mass is out of range or the head is left too small."""
     h = m.height if height is None else float(height)
     k = h / m.height
     lengths = {name: round(k * v, 4) for name, v in m.lengths.items()}
@@ -150,8 +149,6 @@ def body_spec(m: RigMeasure, *, height: float | None = None, mass: float | None 
 
 def implausible(lengths: dict, height: float) -> list:
     """The fields of ``lengths`` (field -> m) outside BodySpec's plausible range for ``height`` m."""
-    from ...sim_core.bodyspec import HEIGHT_RANGE, PLAUSIBLE, winter
-
     if not HEIGHT_RANGE[0] <= height <= HEIGHT_RANGE[1]:
         return []                   # the height itself is refused, with its own message
     out = []
