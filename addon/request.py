@@ -215,6 +215,13 @@ class RigBody:
     spec: object
     measured: object
 
+    @property
+    def hand_ratio(self) -> float:
+        """The rig's hand (wrist to fingertips, as measured, at the body's height) over the body's: 1 when
+        the body took the rig's hand, else the ratio to Winter's (``solve.RetargetOptions.hand_ratio``)."""
+        k = self.spec.height / self.measured.height
+        return k * self.measured.lengths["hand"] / self.spec.length("hand")
+
 
 def _body_labels(settings, armature, m) -> dict:
     """BodySpec field -> how the panel names it with its value."""
@@ -270,7 +277,7 @@ def catcher_frame_of(context, armature):
         rb = rig_body(context, armature, bones)
         body = rb.spec
         frame = apply.catcher_frame(armature, bones, floor=rb.measured.sole)
-        options = dataclasses.replace(options, reach_assist=False)
+        options = dataclasses.replace(options, reach_assist=False, hand_ratio=rb.hand_ratio)
     else:
         frame = apply.catcher_frame(armature, bones)
     return frame, RetargetTarget(key, bones, props, frame, options, tolerance, body)

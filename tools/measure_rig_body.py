@@ -1,6 +1,7 @@
 """Measure the bodies of the two reference rigs and write them as BodySpec TOML files (bpy module).
 
     .venv/bin/python tools/measure_rig_body.py [--out rigs/bodies]
+    .venv/bin/python tools/measure_rig_body.py --takes 10 --seed 92001 --tier reach --heights 1.55 1.95
 
 Builds a rig that Rigify generates from Blender's human metarig (as tests/blender/test_retarget_rigs.py
 does) and the Mixamo test rig of that test module (an FBX-like import: centimetres, Y up, turned and
@@ -8,6 +9,14 @@ scaled), measures each through the add-on's own measuring function (``addon.reta
 points ``addon.retarget.apply.rig_points`` reads through the detected bone map) and writes
 ``rigify_metarig.toml`` and ``mixamo_test.toml`` with ``BodySpec.to_toml`` (mass by BMI 22). These are
 the bodies ``python -m sim_core eval --body FILE.toml`` evaluates. Prints one JSON line.
+
+With ``--takes N`` nothing is written; instead throws 0..N-1 of the standard suite (``--seed``, ``--tier``,
+scaled for each body as the suite scales them) are caught and baked on each rig the way Generate Catch does
+it (``request.catch_request``'s body, frame and options, ``operators.bake_request``): the Rigify rig scaled
+to each of ``--heights`` and the Mixamo test rig. Per rig the JSON gives the outcomes, the largest lean
+added (``max_lean_deg``), the largest joint error of the bake and, over the caught takes, the largest
+distance from the catching hand (its nearest deform bone: hand, palm or finger) to the ball's surface at
+the catch frame.
 """
 
 from __future__ import annotations
@@ -17,6 +26,8 @@ import importlib
 import json
 import sys
 from pathlib import Path
+
+import numpy as np
 
 TOOLS = Path(__file__).resolve().parent
 sys.path.insert(0, str(TOOLS))
@@ -55,11 +66,90 @@ def measured_body(rig):
     return key, measure.body_spec(measure.measure(apply.rig_points(rig, bones)))
 
 
+def _segment_distance(p, a, b) -> float:
+    ab = b - a
+    u = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + u * ab)))
+
+
+def hand_gap(context, rig, take, info) -> float:
+    """m from the catching hand to the ball's surface at the catch frame: the nearest of the hand's
+    deform bones (the mapped hand bone's wrist group, palm and fingers included), head-tail segments."""
+    apply = importlib.import_module(PKG + ".addon.retarget.apply")
+    context.scene.frame_set(take.catch_frame)
+    side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
+    mw = rig.matrix_world
+    ball = np.array(list(take.ball.matrix_world.translation))
+    gaps = []
+    for bone in apply._bones_at(rig, info["retarget"]["bones"][f"hand.{side}"], deform=True):
+        pb = rig.pose.bones[bone.name]
+        head, tail = (np.array(list(mw @ p)) for p in (pb.head, pb.tail))
+        gaps.append(_segment_distance(ball, head, tail))
+    return min(gaps) - float(info["throw"]["ball"]["radius"])
+
+
+def bake_suite(bpy, rig, *, takes: int, seed: int, tier: str) -> dict:
+    """Throws 0..takes-1 of the suite (``seed``, ``tier``) caught and baked on ``rig`` as Generate does."""
+    request_mod = importlib.import_module(PKG + ".addon.request")
+    operators = importlib.import_module(PKG + ".addon.operators")
+    throws = importlib.import_module(PKG + ".sim_core.throws")
+    context = bpy.context
+    context.scene.render.fps = 30
+    context.view_layer.objects.active = rig
+    _, target = request_mod.catcher_frame_of(context, rig)
+    config = request_mod.catch_config(context.scene, context.scene.catch_motion, body=target.body)
+    outcomes, leans, errors, gaps = {}, [], [], []
+    for index in range(takes):
+        throw = throws.suite_throw(seed, index, (tier,), body=target.body).throw
+        request = request_mod.CatchRequest(throw=throw, config=config, seed=index)
+        take, result = operators.bake_request(context, rig, request, target)
+        info = json.loads(take.action["catch_motion_result"])
+        outcomes[result.outcome] = outcomes.get(result.outcome, 0) + 1
+        leans.append(info["retarget"]["max_lean_deg"])
+        errors.append(info["retarget"]["max_joint_error"])
+        if result.outcome == "caught":
+            gaps.append(hand_gap(context, rig, take, info))
+    return {"body_height": target.body.height, "body_mass": target.body.mass, "n": takes, "outcomes": outcomes,
+            "max_lean_deg": max(leans), "max_joint_error": round(max(errors), 4),
+            "max_hand_to_ball_surface": round(max(gaps), 4) if gaps else None}
+
+
+def scaled(rig, height: float):
+    """``rig`` scaled (object scale) to stand ``height`` m tall by the add-on's measure."""
+    apply = importlib.import_module(PKG + ".addon.retarget.apply")
+    measure = importlib.import_module(PKG + ".addon.retarget.measure")
+    rig_map = importlib.import_module(PKG + ".addon.retarget.rig_map")
+    _, bones, _ = rig_map.resolve(rig)
+    k = height / measure.measure(apply.rig_points(rig, bones)).height
+    rig.scale = (k, k, k)
+    return rig
+
+
+def main_takes(bpy, args) -> int:
+    """``--takes``: bake suite throws on the scaled Rigify rigs and the Mixamo test rig; one JSON line."""
+    out = {}
+    for h in args.heights:
+        rig = scaled(rigify_rig(bpy), h)
+        bpy.context.view_layer.update()
+        out[f"rigify_{h:g}"] = bake_suite(bpy, rig, takes=args.takes, seed=args.seed, tier=args.tier)
+        print(f"rigify {h:g} m: {out[f'rigify_{h:g}']}", file=sys.stderr)
+    out["mixamo_test"] = bake_suite(bpy, mixamo_rig(bpy), takes=args.takes, seed=args.seed, tier=args.tier)
+    print(json.dumps({"seed": args.seed, "tier": args.tier, "rigs": out}))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "rigs" / "bodies"), help="folder of the TOML files")
+    ap.add_argument("--takes", type=int, default=0, help="bake N suite throws on each rig instead (see above)")
+    ap.add_argument("--seed", type=int, default=0, help="suite seed of --takes")
+    ap.add_argument("--tier", default="reach", help="suite tier of --takes")
+    ap.add_argument("--heights", type=float, nargs="+", default=[1.55, 1.95],
+                    help="heights (m) the Rigify rig is scaled to for --takes")
     args = ap.parse_args(argv)
     bpy = bpy_bootstrap.start(addons=("rigify", PKG))
+    if args.takes:
+        return main_takes(bpy, args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written = {}

@@ -21,8 +21,8 @@ in the plane of the rotated chain; foot and hand keep their world rotation):
 
 - feet: each ankle goes to P_ankle + s (p_ankle(t) - P0_ankle), so a planted catcher foot stays planted;
 - catching hand(s): from the start of the reaching phase to the catch the wrist blends from its rotated
-  position to the catcher's wrist shifted towards the ball by the hand-length ratio, so the ball sits in
-  the rig's palm where it sat in the catcher's hand. When the catch was simulated with another body than
+  position to the catcher's wrist shifted towards the ball by one minus the hand-length ratio
+  (``RetargetOptions.hand_ratio``), so the ball sits in the rig's hand where it sat in the catcher's. When the catch was simulated with another body than
   the rig's own (``RetargetOptions.reach_assist``) and the rig's arm is too short for that goal, the torso
   leans towards it about the waist first (at most 30 degrees, ``reach_assist``): that lean is kinematic,
   so a body built from the rig (``measure``) is retargeted without it. A missed ball is not chased.
@@ -58,6 +58,10 @@ class RetargetOptions:
     reach_assist: lean the torso where the rig's arm is too short for the hand's goal (``reach_assist``);
     only for a catch simulated with another body than the rig's (a body built from the rig has its reach,
     so no lean is added).
+    hand_ratio: the rig's hand length over the simulated hand's, which moves the wrist goal towards the
+    ball by (1 - hand_ratio) of the wrist-to-ball offset (None: from the bones, the hand bone's own length
+    over the catcher's hand bone; a body built from the rig passes its measured hand over the body's, 1
+    when the body took the rig's hand).
     """
 
     root_scale: float | None = None
@@ -65,6 +69,7 @@ class RetargetOptions:
     pin_feet: bool = True
     hand_to_ball: bool = True
     reach_assist: bool = True
+    hand_ratio: float | None = None
 
 
 @dataclass(frozen=True)
@@ -307,7 +312,8 @@ def retarget(result, rig: RigRest, source_tails, options: RetargetOptions = Reta
         for side in sides:
             i = INDEX[f"hand.{side}"]
             contact = q[catch, i].T @ (ball[catch] - pos[catch, i])          # ball in the catcher's hand
-            ratio = hand_length(rig.rest_heads, rig.tails, side) / hand_length(pos0, source_tails, side)
+            ratio = (options.hand_ratio if options.hand_ratio is not None else
+                     hand_length(rig.rest_heads, rig.tails, side) / hand_length(pos0, source_tails, side))
             at_ball = pos[:, i] + (1.0 - ratio) * (q[:, i] @ contact)
             goals[side] = heads[:, i] + weight[:, None] * (at_ball - heads[:, i])
         lean = reach_assist(heads, goals, rig) if options.reach_assist else None

@@ -4,8 +4,8 @@ kinematic lean.
 
 A Rigify rig generated from the human metarig (1.98 m) is scaled to 1.55 m and to 1.95 m (object scale):
 each catches a reach-tier throw placed for its size (arrival height and sideways offset scaled by
-height / 1.75 m, as the standard suite scales them), the DEF hand bone is within 3 cm of the ball's
-surface at the catch frame, the recorded body is as tall as the rig (within 2 cm) and no lean is added.
+height / 1.75 m, as the standard suite scales them), the catching hand's DEF bones (hand, palm,
+fingers) are within 3 cm of the ball's surface at the catch frame, the recorded body is as tall as the rig (within 2 cm) and no lean is added.
 The Mixamo test rig gets its own body too; Height and Mass overrides are recorded as the user's; a rig
 too tall for the body's range or with a zero-length forearm is refused with a message and nothing is
 made; the bundled rig keeps the bundled body.
@@ -21,7 +21,8 @@ from conftest import ADDON_MODULE
 from test_retarget_rigs import (append_rig, generate_on, mixamo_armature, place_throw, rigify_blend,  # noqa: F401
                                 sample, segment_distance, snapshot)
 
-HAND_TO_SURFACE = 0.03    # m, the DEF hand bone to the ball's surface at the catch frame
+HAND_TO_SURFACE = 0.03    # m, the nearest DEF bone of the catching hand (hand, palm, fingers) to the ball's
+                          # surface at the catch frame
 HEIGHT_TOLERANCE = 0.02   # m, the recorded body's height to the rig's own
 RIGIFY_HEIGHT = 1.983     # m, the human metarig's standing height as measured (head top above the hips,
                           # legs along their bones, ankle above the heel pivot)
@@ -74,12 +75,15 @@ def test_sized_rigify_rig_catches_with_its_own_body(bpy_session, sized_take):
     assert body["mass"] == pytest.approx(22.0 * body["height"] ** 2, abs=0.1)
     assert info["retarget"]["max_lean_deg"] == 0.0
     assert info["retarget"]["root_scale"] == pytest.approx(1.0, abs=0.02)    # the body's legs are the rig's
-    s = sample(bpy_session.context, sized_take, ["DEF-hand.L", "DEF-hand.R"])
-    f = info["catch_frame"] - sized_take["frames"].start
     side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
+    rig = sized_take["armature"]
+    hand = [b.name for b in [rig.data.bones[f"DEF-hand.{side}"], *rig.data.bones[f"DEF-hand.{side}"].children_recursive]
+            if b.use_deform]                     # DEF-hand and its palm, finger and thumb bones
+    s = sample(bpy_session.context, sized_take, hand)
+    f = info["catch_frame"] - sized_take["frames"].start
     radius = info["throw"]["ball"]["radius"]
-    gap = segment_distance(s["ball"][f], *s[f"DEF-hand.{side}"][f]) - radius
-    assert gap <= HAND_TO_SURFACE, f"DEF-hand.{side} {gap * 100:.1f} cm from the ball's surface"
+    gap, bone = min((segment_distance(s["ball"][f], *s[b][f]) - radius, b) for b in hand)
+    assert gap <= HAND_TO_SURFACE, f"{bone}, the nearest hand bone, {gap * 100:.1f} cm from the ball's surface"
 
 
 def test_sized_bodies_scale_their_segments(sized_take):
