@@ -292,7 +292,7 @@ def read_throw_args(a: argparse.Namespace, *, default_aim: Aim | None = None) ->
         ball = BallSpec(a.ball_mass, a.radius)
         if a.suite_seed is not None:
             index = a.index or 0
-            body = body_from_args(a) if hasattr(a, "body") else BodySpec.bundled()
+            body = body_from_args(a)
             suite = suite_throw(a.suite_seed, index, (a.tier,) if a.tier else TIERS, ball, body)
             return ThrowArgs(suite.throw, suite_seed=a.suite_seed, index=index, tier=suite.tier)
         if aim is None:
@@ -344,32 +344,40 @@ def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool
 LIGHTEST_BODY = 20.0    # kg: a --mass below this is taken for a ball's mass given the old way
 
 
+BODY_OPTIONS = ("--height", "--mass", "--body")
+
+
 def add_body_args(p: argparse.ArgumentParser) -> None:
-    """Add the body options: --height H m, --mass M kg (the catcher's) and --body FILE.toml."""
+    """Add the body options: --height H m, --mass M kg (the catcher's) and --body FILE.toml (into
+    ``body_height``, ``body_mass``, ``body_file``). A parser that already has an option of these names
+    (the add-on's sweep has a --height axis) gets none of them, and its body is the bundled one."""
+    if any(option in p._option_string_actions for option in BODY_OPTIONS):
+        return
     g = p.add_argument_group("the catcher's body (default: the bundled 1.75 m, 70 kg body)")
-    g.add_argument("--height", type=finite_number, metavar="H",
+    g.add_argument("--height", dest="body_height", type=finite_number, metavar="H",
                    help=f"body height, m ({HEIGHT_RANGE[0]:g}-{HEIGHT_RANGE[1]:g}); its mass is 22 H^2 kg "
                         "unless --mass is given")
-    g.add_argument("--mass", type=finite_number, metavar="M",
+    g.add_argument("--mass", dest="body_mass", type=finite_number, metavar="M",
                    help=f"body mass, kg ({MASS_RANGE[0]:g}-{MASS_RANGE[1]:g}); the ball's is --ball-mass")
-    g.add_argument("--body", metavar="FILE.toml",
+    g.add_argument("--body", dest="body_file", metavar="FILE.toml",
                    help="body measurements (rigs/bodies/README.md); --height and --mass override its own")
 
 
 def body_from_args(a: argparse.Namespace) -> BodySpec:
     """The BodySpec of --body, --height and --mass (the bundled body without any). UsageError naming the
-    option otherwise; a --mass below LIGHTEST_BODY kg says to use --ball-mass."""
-    if a.mass is not None and a.mass < LIGHTEST_BODY:
-        raise UsageError(f"--mass {a.mass:g} is the catcher's body mass in kg ({MASS_RANGE[0]:g}-"
-                         f"{MASS_RANGE[1]:g}); for the ball's mass use --ball-mass {a.mass:g}")
+    option otherwise; a --mass below LIGHTEST_BODY kg says to use --ball-mass. Options a parser does not
+    have count as not given."""
+    height, mass, path = (getattr(a, name, None) for name in ("body_height", "body_mass", "body_file"))
+    if mass is not None and mass < LIGHTEST_BODY:
+        raise UsageError(f"--mass {mass:g} is the catcher's body mass in kg ({MASS_RANGE[0]:g}-"
+                         f"{MASS_RANGE[1]:g}); for the ball's mass use --ball-mass {mass:g}")
     try:
-        if a.body:
-            spec = BodySpec.from_toml(a.body)
-            return spec.with_fields(height=a.height, mass=a.mass)
-        if a.height is not None:
-            return BodySpec.from_height(a.height, a.mass)
-        if a.mass is not None:
-            return BodySpec.bundled().with_fields(mass=a.mass)
+        if path:
+            return BodySpec.from_toml(path).with_fields(height=height, mass=mass)
+        if height is not None:
+            return BodySpec.from_height(height, mass)
+        if mass is not None:
+            return BodySpec.bundled().with_fields(mass=mass)
     except ValueError as e:
         raise UsageError(_option_named(str(e))) from None
     return BodySpec.bundled()

@@ -252,8 +252,9 @@ def test_a_stand_that_diverged_is_a_fall_with_exit_1(capsys, monkeypatch):
     assert code == 1 and out["outcome"] == "fell" and out["fell"] and out["diverged"]
     assert out["push_force"] is None and out["reason"] == "the simulation diverged"     # strict JSON: no NaN
     monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=False))
-    assert run_main(capsys, "stand", "--seconds", "1")[:2] == (0, {"outcome": "stood", "reason": "",
-                                                                   "fell": False, "diverged": False})
+    code, out, _ = run_main(capsys, "stand", "--seconds", "1")
+    assert code == 0 and out.pop("body")["height"] == 1.75
+    assert out == {"outcome": "stood", "reason": "", "fell": False, "diverged": False}
 
 
 def test_a_catch_that_diverged_exits_1(capsys, monkeypatch):
@@ -276,3 +277,52 @@ def test_a_huge_push_is_not_reported_as_standing(capsys, monkeypatch, tmp_path):
     monkeypatch.chdir(tmp_path)                     # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     code, out, _ = run_main(capsys, "stand", "--seconds", "1", "--push", "1e9", "0")
     assert code == 1 and out["outcome"] == "fell" and out["diverged"] and "diverged" in out["reason"]
+
+
+# ---- the catcher's body ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("argv, message", [
+    (["catch", *AIM, "--mass", "0.6"],
+     "--mass 0.6 is the catcher's body mass in kg (30-200); for the ball's mass use --ball-mass 0.6"),
+    (["eval", "--n", "1", "--mass", "0.057"], "for the ball's mass use --ball-mass 0.057"),
+    (["walk", "--to", "1", "0", "--height", "2.5"], "--height 2.5 m is outside 1.2-2.3 m"),
+    (["stand", "--mass", "250"], "--mass 250 kg is outside 30-200 kg"),
+    (["catch", *AIM, "--body", "nowhere.toml"], "cannot read the body file nowhere.toml"),
+    (["catch", *AIM, "--ball-mass", "9"], "ball mass 9.0 kg is outside (0, 5] kg"),
+])
+def test_body_options_are_refused_in_plain_words(capsys, argv, message):
+    assert message in refused(capsys, *argv)
+
+
+def test_body_options_make_the_config_body():
+    p = ArgumentParser()
+    add_throw_args(p)
+    add_config_args(p)
+    a = p.parse_args([*AIM, "--height", "1.6", "--ball-mass", "0.4"])
+    config, throw = config_from_args(a), read_throw_args(a).throw
+    assert config.body.height == 1.6 and config.body.mass == pytest.approx(22 * 1.6 ** 2)
+    assert throw.ball.mass == 0.4
+    assert config_from_args(p.parse_args([*AIM, "--height", "1.6", "--mass", "60"])).body.mass == 60.0
+    assert config_from_args(p.parse_args(AIM)).body == CatchConfig().body
+
+
+def test_a_body_file_with_overrides(tmp_path):
+    from sim_core.bodyspec import BodySpec
+    path = tmp_path / "rig.toml"
+    BodySpec(height=1.8, mass=75.0, thigh=0.45, source={"thigh": "rig", "height": "rig"}).to_toml(path)
+    p = ArgumentParser()
+    add_config_args(p)
+    body = config_from_args(p.parse_args(["--body", str(path), "--mass", "80"])).body
+    assert (body.height, body.mass, body.thigh) == (1.8, 80.0, 0.45)
+    assert body.source["mass"] == "user" and body.source["thigh"] == "rig"
+
+
+def test_json_outputs_carry_the_body(capsys, monkeypatch):
+    import sim_core.__main__ as cli
+    code, out, _ = run_main(capsys, "catch", "--suite-seed", "3", "--height", "1.6", "--fps", "10")
+    assert code == 0 and out["body"]["height"] == 1.6 and out["body"]["source"]["thigh"] == "winter"
+    assert out["max_external_force"] == 0.0
+    monkeypatch.setattr(cli, "walk_to", lambda *a, **kw: Stub("stood", diverged=False))
+    assert run_main(capsys, "stand", "--height", "1.9")[1]["body"]["height"] == 1.9
+    monkeypatch.setattr(cli, "evaluate", lambda *a, **kw: {"n": 1})
+    assert run_main(capsys, "eval", "--n", "1", "--mass", "80")[1]["body"]["mass"] == 80.0

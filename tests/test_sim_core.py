@@ -5,6 +5,7 @@ Seeds used here are not the ones the controllers were tuned on (tools/tune.py us
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -247,8 +248,9 @@ def test_a_far_ball_is_planned_with_the_widest_lunge_and_a_lean(monkeypatch):
     assert not p.declined and p.strategy == "left"
     assert p.interception_com[0] == pytest.approx(max(planner.LUNGE_SHIFTS) + planner.STANDING_COM[0])
     assert p.step[0] == "L" and p.step[1][0] > 0.7                  # the left foot steps out wide
-    monkeypatch.setattr(planner, "LEAN_REACH", planner.REACH)      # without the lean it is out of reach
-    monkeypatch.setattr(planner, "WALK_LATERAL", np.array([]))     # (and without walking there)
+    geo = planner.geometry()
+    no_lean = dataclasses.replace(geo, lean_reach=geo.reach, walk_lateral=())   # without the lean it is out
+    monkeypatch.setattr(planner, "geometry", lambda spec=None: no_lean)         # of reach (and without walking)
     assert plan(far, CatchConfig()).declined
 
 
