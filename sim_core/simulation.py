@@ -39,7 +39,7 @@ from .skills import Command, WholeBody, load_gains
 
 CONTROL_EVERY = 4          # physics steps per controller tick
 SETTLE_SECONDS = 1.5       # standing settle before an episode (cached per ball and gains)
-FALL_PELVIS_HEIGHT = 0.6   # m, a pelvis lower than this has fallen
+FALL_PELVIS_HEIGHT = 0.6   # m, a pelvis lower than this has fallen (the bundled body; times l for others)
 FALL_CHECK_TICKS = 2       # the fall rule is checked every this many controller ticks (16 ms)
 NEVER = 1 << 62            # a step count never reached: no frames, or no step limit
 BAD_STATE = {              # MuJoCo warnings that mean the simulated state is no longer physical
@@ -142,6 +142,7 @@ class Simulation:
             qpos, qvel, com_height = standing_state(ball, gains, ready, body)
             self.data.qpos[:], self.data.qvel[:] = qpos, qvel
             self.body.standing_com_height = com_height
+        self.fall_height = FALL_PELVIS_HEIGHT * body.scale      # m
         self.push = None                  # (force (3,) N, start s, duration s) at the torso, or None
         self.torso = L.model_body("torso")
         self.inverse_limit = 1.0 / self.model.actuator_forcerange[:, 1]      # actuators are the hinges
@@ -218,10 +219,11 @@ class Simulation:
 
     def fall_check(self) -> str:
         """The fall rule: why the character has fallen ("" if it has not): the pelvis lower than
-        FALL_PELVIS_HEIGHT, or a body other than the feet on the floor."""
+        ``fall_height`` (FALL_PELVIS_HEIGHT times the body's length ratio), or a body other than the feet on
+        the floor."""
         d, L = self.data, self.layout
-        if d.xpos[L.pelvis][2] < FALL_PELVIS_HEIGHT:
-            return f"the pelvis dropped below {FALL_PELVIS_HEIGHT} m"
+        if d.xpos[L.pelvis][2] < self.fall_height:
+            return f"the pelvis dropped below {self.fall_height:.3g} m"
         floor = L.floor_geom
         for a, b in d.contact.geom[:d.ncon].tolist():
             other = b if a == floor else a if b == floor else -1
