@@ -272,9 +272,13 @@ PARENT = {
     "thigh.R": "pelvis", "shin.R": "thigh.R", "foot.R": "shin.R",
 }
 # Where each bone's tail lies relative to its head in the rest pose (m, catcher frame), for bodies whose
-# tail is not the origin of a single child.
+# tail is not the origin of a single child: the bundled body's, scaled by the size of the geom named in
+# _TAIL_GEOM (its size along each axis over the bundled one's) for a body of another size.
 _TAIL_OFFSET = {"head": (0.0, 0.0, 0.24), "hand.L": (0.0, 0.0, -0.18), "hand.R": (0.0, 0.0, -0.18),
                 "foot.L": (0.0, -0.2, -0.05), "foot.R": (0.0, -0.2, -0.05)}
+_TAIL_GEOM = {"head": ("head", (0, 0, 0), 0.1), "hand.L": ("hand.L", (2, 2, 2), 0.09),
+              "hand.R": ("hand.R", (2, 2, 2), 0.09), "foot.L": ("foot.L", (1, 1, 2), (0.13, 0.13, 0.035)),
+              "foot.R": ("foot.R", (1, 1, 2), (0.13, 0.13, 0.035))}
 _TAIL_CHILD = {"pelvis": "torso", "torso": "head", "upper_arm.L": "forearm.L", "forearm.L": "hand.L",
                "upper_arm.R": "forearm.R", "forearm.R": "hand.R", "thigh.L": "shin.L", "shin.L": "foot.L",
                "thigh.R": "shin.R", "shin.R": "foot.R"}
@@ -288,6 +292,15 @@ def rest_frames(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return data.xpos[ids].copy(), data.xquat[ids].copy()
 
 
+def _tail_offset(model: mujoco.MjModel, name: str) -> np.ndarray:
+    """_TAIL_OFFSET of body ``name`` (3,) m, scaled for ``model``'s geom sizes (unchanged for the bundled
+    body: every ratio exactly 1)."""
+    geom, axes, bundled = _TAIL_GEOM[name]
+    size = model.geom_size[model.geom(geom).id]
+    bundled = np.broadcast_to(np.asarray(bundled, float), (3,))
+    return np.array(_TAIL_OFFSET[name]) * np.array([size[a] / b for a, b in zip(axes, bundled)])
+
+
 def skeleton(model: mujoco.MjModel) -> list[dict]:
     """Bones of the bundled rig: [{"name", "parent", "head": (3,), "tail": (3,)}] in BODY_NAMES order.
 
@@ -298,6 +311,6 @@ def skeleton(model: mujoco.MjModel) -> list[dict]:
     at = dict(zip(BODY_NAMES, pos))
     bones = []
     for name in BODY_NAMES:
-        tail = at[_TAIL_CHILD[name]] if name in _TAIL_CHILD else at[name] + np.array(_TAIL_OFFSET[name])
+        tail = at[_TAIL_CHILD[name]] if name in _TAIL_CHILD else at[name] + _tail_offset(model, name)
         bones.append({"name": name, "parent": PARENT[name], "head": tuple(at[name]), "tail": tuple(tail)})
     return bones
