@@ -2,7 +2,9 @@
 
 ``train(episodes=600, seed=S, out=PATH)`` learns a ``policy.Policy`` and writes it. Episodes are throws of
 the standard suite with suite seed ``S`` (indices 0, 1, 2, ...; throws the planner declines are skipped:
-they have no decision to learn from). Evaluate on other suite seeds (held-out throws).
+they have no decision to learn from), caught in turn by the bodies of ``TRAIN_BODIES`` (the bundled one
+and the ends of ``fingerprint.BODY_RANGE``; the suite's arrivals scale with each). Evaluate on other suite
+seeds (held-out throws).
 
 One episode: the catcher simulates the throw with a stochastic ``PolicySchedule`` (move on with
 probability sigmoid(h) at every 40 ms decision in the ready and reaching phases) and ends as soon as the
@@ -36,7 +38,7 @@ import math
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -44,12 +46,16 @@ from . import __version__
 from .config import CatchConfig
 from .episode import Episode
 from .evaluate import progress_bar
-from .fingerprint import fingerprint
+from .bodyspec import BodySpec
+from .fingerprint import BODY_RANGE, fingerprint
 from .planner import plan
 from .policy import DECIDING, DECISION_INTERVAL, N_FEATURES, STATE, Policy, PolicySchedule, actor_features, features, sigmoid
 from .skills import load_gains
 from .throws import TIERS, episode_seed, suite_throw
 
+# The bodies training throws are caught by, so the policy learns for the heights it is meant for
+# (fingerprint.BODY_RANGE): the bundled body and the ends of the range at BMI 22 (``training_body``).
+TRAIN_BODIES = (BodySpec.bundled(), BodySpec.from_height(BODY_RANGE[0]), BodySpec.from_height(BODY_RANGE[1]))
 SHAPINGS = ("none", "potential")
 STARTS = ("fixed", "bias")
 
@@ -144,13 +150,26 @@ def starting_policy(options: TrainOptions) -> Policy:
     return Policy.from_schedule(thresholds, options.sharpness)
 
 
+def training_body(index: int) -> BodySpec:
+    """The body that catches training throw ``index``: TRAIN_BODIES in turn, each for a run of as many
+    throws as there are tiers (so every body meets every tier)."""
+    return TRAIN_BODIES[(index // len(TIERS)) % len(TRAIN_BODIES)]
+
+
+def training_config(index: int, **fields) -> CatchConfig:
+    """The CatchConfig of training throw ``index``: ``fields`` and its ``training_body``."""
+    return CatchConfig(**fields, body=training_body(index))
+
+
 def training_throws(episodes: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig()) -> list[int]:
-    """Suite indices (of suite seed ``seed``) of the first ``episodes`` throws the planner does not decline."""
+    """Suite indices (of suite seed ``seed``) of the first ``episodes`` throws the planner does not decline
+    (each for its ``training_body``; ``config`` gives the other options)."""
     out, i = [], 0
     while len(out) < episodes:
         if i > 50 * episodes + 1000:
             raise ValueError(f"the planner declines almost every throw of tiers {list(tiers)}: nothing to train on")
-        if not plan(suite_throw(seed, i, tiers).throw, config).declined:
+        body = training_body(i)
+        if not plan(suite_throw(seed, i, tiers, body=body).throw, replace(config, body=body)).declined:
             out.append(i)
         i += 1
     return out
@@ -162,10 +181,10 @@ def run_episode(job: tuple) -> dict:
     (K,) index into DECIDING, state (K, 5), moved (K,) bool), reward (thesis units), arrived, phase_time,
     outcome (None unless full) and tier."""
     suite_seed, index, tiers, actor, rng_seed, full = job
-    st = suite_throw(suite_seed, index, tiers)
+    st = suite_throw(suite_seed, index, tiers, body=training_body(index))
     policy = Policy(actor, np.zeros_like(actor), name="policy:training")
     schedule = PolicySchedule(policy, np.random.default_rng(list(rng_seed)), record=True)
-    ep = Episode(st.throw, CatchConfig(), episode_seed(suite_seed, index), schedule)
+    ep = Episode(st.throw, training_config(index), episode_seed(suite_seed, index), schedule)
     ep.stop_at_reward = not full
     r = ep.run()
     log = [d for d in schedule.log if decided_before_reward(ep, d[0])]
@@ -186,9 +205,9 @@ def run_deterministic(job: tuple) -> float:
     """Terminal reward (thesis units) of one calibration episode (a picklable job): ``job`` = (suite seed,
     suite index, tiers, actor (2, F), quantile); the deterministic rule, the episode shortened at the reward."""
     suite_seed, index, tiers, actor, quantile = job
-    st = suite_throw(suite_seed, index, tiers)
+    st = suite_throw(suite_seed, index, tiers, body=training_body(index))
     schedule = PolicySchedule(Policy(actor, np.zeros_like(actor)), quantile=quantile)
-    ep = Episode(st.throw, CatchConfig(), episode_seed(suite_seed, index), schedule)
+    ep = Episode(st.throw, training_config(index), episode_seed(suite_seed, index), schedule)
     ep.stop_at_reward = True
     ep.run()
     return ep.reward()
