@@ -64,8 +64,10 @@ READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12]
 @dataclass(frozen=True)
 class Geometry:
     """The planner's lengths for one body (m; see the module's constants of the same names): measured
-    from its model (shoulder, reach, palm_half_thickness, standing_com: body.BodyFacts) or the bundled
-    body's values times its length ratio l (all the rest)."""
+    from its model (shoulder, reach, palm_half_thickness, standing_com: body.BodyFacts); the arm's points
+    (comfort, nearest, both_reach, and both_centre and ready_hand relative to the shoulders) by its arm's
+    reach over the bundled arm's (a); the highest reachable palm by the shoulder's height plus the arm's
+    reach; all the rest the bundled body's values times its length ratio l (``geometry``)."""
 
     shoulder: dict
     comfort: np.ndarray
@@ -94,17 +96,27 @@ class Geometry:
 def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
     """The planner's Geometry of the body ``spec`` (the module's constants for the bundled one)."""
     facts = body_facts_of(spec)
-    k = facts.scale
+    k, a = facts.scale, facts.arm_reach / REACH
     shoulder = facts.shoulder
+    anchor = 0.5 * (shoulder["L"] + shoulder["R"])
+    low, high = HEIGHT_LIMITS
+    high = high + (shoulder["L"][2] - SHOULDER["L"][2]) + (facts.arm_reach - REACH)
     return Geometry(
-        shoulder=shoulder, comfort=COMFORT * k, both_centre=BOTH_CENTRE * k,
-        both_anchor=0.5 * (shoulder["L"] + shoulder["R"]), reach=facts.arm_reach,
-        lean_reach=facts.arm_reach + LEAN * k, lean_behind=LEAN_BEHIND * k, nearest=NEAREST * k,
-        front=FRONT * k, both_reach=BOTH_REACH * k, height_limits=tuple(h * k for h in HEIGHT_LIMITS),
-        midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
+        shoulder=shoulder, comfort=COMFORT * a, both_centre=_moved(BOTH_CENTRE, BOTH_ANCHOR, anchor, a),
+        both_anchor=anchor, reach=facts.arm_reach, lean_reach=facts.arm_reach + LEAN * k,
+        lean_behind=LEAN_BEHIND * k, nearest=NEAREST * a, front=FRONT * k, both_reach=BOTH_REACH * a,
+        height_limits=(low * k, high), midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
         walk_lateral=tuple(WALK_LATERAL * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
-        above=ABOVE * k, ready_hand={s: v * k for s, v in READY_HAND.items()}, standing_com=facts.standing_com)
+        above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
+        standing_com=facts.standing_com)
+
+
+def _moved(point: np.ndarray, origin: np.ndarray, new_origin: np.ndarray, a: float) -> np.ndarray:
+    """``point`` (3,) m of the bundled body, held relative to its ``origin`` (3,) m, for a body whose
+    origin is ``new_origin`` and whose arm is ``a`` times as long: written so that it is ``point`` itself,
+    bit for bit, when nothing moved (origin equal, a exactly 1)."""
+    return point + (new_origin - origin) + (point - origin) * (a - 1.0)
 
 
 @dataclass(frozen=True)

@@ -145,4 +145,16 @@ def test_the_planner_reads_the_body():
     geo, bundled = planner.geometry(TALL), planner.geometry()
     assert bundled.reach == planner.REACH and bundled.height_limits == planner.HEIGHT_LIMITS
     assert geo.reach == pytest.approx(planner.REACH * TALL.scale)
-    assert geo.height_limits[1] == pytest.approx(planner.HEIGHT_LIMITS[1] * TALL.scale)
+    assert geo.height_limits[1] == pytest.approx(planner.HEIGHT_LIMITS[1] * TALL.scale, abs=0.01)
+    for name in ("comfort", "both_centre", "nearest", "both_reach", "lunge_shifts", "walk_depth"):
+        assert np.array_equal(getattr(bundled, name), getattr(planner, name.upper())), name
+        assert np.asarray(getattr(geo, name)) == pytest.approx(np.asarray(getattr(bundled, name)) * TALL.scale)
+    assert geo.ready_hand["L"] == pytest.approx(planner.READY_HAND["L"] * TALL.scale)
+
+
+def test_a_short_armed_body_plans_with_its_arms():
+    spec = BodySpec(height=1.9, mass=80.0, upper_arm=0.27, forearm=0.24)
+    geo, facts = planner.geometry(spec), body_facts_of(spec)
+    a = facts.arm_reach / planner.REACH
+    assert a < spec.scale and geo.nearest == pytest.approx(planner.NEAREST * a)
+    assert geo.height_limits[1] == pytest.approx(facts.shoulder["L"][2] + facts.arm_reach, abs=0.02)
