@@ -322,9 +322,10 @@ def throw_from_args(a: argparse.Namespace, *, default_aim: Aim | None = None) ->
 
 # ---- catch options --------------------------------------------------------------------------------
 
-def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool = True,
+def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool = True, body: bool = True,
                     seed_help: str = "simulation seed") -> None:
-    """Add --strategy, --seed, --schedule, --policy and (unless switched off) --fps and --f-max."""
+    """Add --strategy, --seed, --schedule, --policy and (unless switched off) --fps, --f-max and the body
+    options (``add_body_args``)."""
     p.add_argument("--strategy", type=str.lower, default="auto", choices=STRATEGIES, help="hand(s) that catch")
     p.add_argument("--seed", type=whole_number(), default=0, help=seed_help)
     if fps:
@@ -336,7 +337,8 @@ def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool
                    help="phase timing: the learned policy or the fixed thresholds of gains.toml")
     p.add_argument("--policy", default="", metavar="PATH",
                    help="policy .npz for --schedule policy (default: the bundled rigs/policies/default.npz)")
-    add_body_args(p)
+    if body:
+        add_body_args(p)
 
 
 # ---- the catcher's body ---------------------------------------------------------------------------
