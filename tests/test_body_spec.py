@@ -158,3 +158,33 @@ def test_a_short_armed_body_plans_with_its_arms():
     a = facts.arm_reach / planner.REACH
     assert a < spec.scale and geo.nearest == pytest.approx(planner.NEAREST * a)
     assert geo.height_limits[1] == pytest.approx(facts.shoulder["L"][2] + facts.arm_reach, abs=0.02)
+
+
+@pytest.mark.parametrize("spec", [SHORT, TALL], ids=["1.55", "1.95"])
+def test_a_scaled_body_walks_and_stands_honestly(spec):
+    from sim_core.walking import walk_to
+    d = walk_to((0.8, -0.6), body=spec).diagnostics
+    assert not d["fell"] and d["time_to_arrive"] is not None and d["position_error"] <= 0.1
+    assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0 + 1e-9
+
+
+def test_the_schedule_sees_distances_relative_to_the_body():
+    from sim_core.episode import Episode
+    seen = []
+
+    class Recorder:
+        name = "recorder"
+
+        def move_on(self, phase, t_ball, d_hand, d_com):
+            seen.append((d_hand, d_com))
+            return False
+
+    st = suite_throw(91, 0, ("reach",), body=TALL)
+    ep = Episode(st.throw, CatchConfig(body=TALL, max_time=1.0), 0, Recorder())
+    measured, distances = [], ep.distances
+    ep.distances = lambda: measured.append(distances()) or measured[-1]
+    ep.run()
+    assert seen and len(seen) <= len(measured)
+    for (d_hand, d_com), (true_hand, _, true_com) in zip(seen, measured):
+        assert (d_hand, d_com) == (true_hand / TALL.scale, true_com / TALL.scale)
+    assert ep.sim.max_external == 0.0
