@@ -64,10 +64,11 @@ READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12]
 @dataclass(frozen=True)
 class Geometry:
     """The planner's lengths for one body (m; see the module's constants of the same names): measured
-    from its model (shoulder, reach, palm_half_thickness, standing_com: body.BodyFacts); the arm's points
-    (comfort, nearest, both_reach, and both_centre and ready_hand relative to the shoulders) by its arm's
-    reach over the bundled arm's (a); the highest reachable palm by the shoulder's height plus the arm's
-    reach; all the rest the bundled body's values times its length ratio l (``geometry``)."""
+    from its model (shoulder, reach, palm_half_thickness, standing_com: body.BodyFacts); both_centre and
+    ready_hand held relative to the shoulders, by the arm's reach over the bundled arm's (a); the highest
+    reachable palm by the shoulder's height plus the arm's reach; all the rest the bundled body's values
+    times its length ratio l (``geometry``). The nearest palm, the comfortable hand point and the two-hand
+    reach go with the trunk they are kept clear of and lean with, so with l, not with the arm."""
 
     shoulder: dict
     comfort: np.ndarray
@@ -102,9 +103,9 @@ def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
     low, high = HEIGHT_LIMITS
     high = high + (shoulder["L"][2] - SHOULDER["L"][2]) + (facts.arm_reach - REACH)
     return Geometry(
-        shoulder=shoulder, comfort=COMFORT * a, both_centre=_moved(BOTH_CENTRE, BOTH_ANCHOR, anchor, a),
+        shoulder=shoulder, comfort=COMFORT * k, both_centre=_moved(BOTH_CENTRE, BOTH_ANCHOR, anchor, a),
         both_anchor=anchor, reach=facts.arm_reach, lean_reach=facts.arm_reach + LEAN * k,
-        lean_behind=LEAN_BEHIND * k, nearest=NEAREST * a, front=FRONT * k, both_reach=BOTH_REACH * a,
+        lean_behind=LEAN_BEHIND * k, nearest=NEAREST * k, front=FRONT * k, both_reach=BOTH_REACH * k,
         height_limits=(low * k, high), midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
         walk_lateral=tuple(WALK_LATERAL * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,

@@ -156,7 +156,8 @@ def test_a_short_armed_body_plans_with_its_arms():
     spec = BodySpec(height=1.9, mass=80.0, upper_arm=0.27, forearm=0.24)
     geo, facts = planner.geometry(spec), body_facts_of(spec)
     a = facts.arm_reach / planner.REACH
-    assert a < spec.scale and geo.nearest == pytest.approx(planner.NEAREST * a)
+    assert a < spec.scale and geo.nearest == pytest.approx(planner.NEAREST * spec.scale)
+    assert geo.ready_hand["L"] - geo.shoulder["L"] == pytest.approx((planner.READY_HAND["L"] - planner.SHOULDER["L"]) * a)
     assert geo.height_limits[1] == pytest.approx(facts.shoulder["L"][2] + facts.arm_reach, abs=0.02)
 
 
