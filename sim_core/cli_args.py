@@ -399,8 +399,7 @@ def config_from_args(a: argparse.Namespace) -> CatchConfig:
     if hasattr(a, "f_max"):
         kw["f_max"] = a.f_max
     try:
-        if hasattr(a, "body"):
-            kw["body"] = body_from_args(a)
+        kw["body"] = body_from_args(a)
         config = CatchConfig(strategy=a.strategy, schedule=a.schedule, policy=a.policy, **kw)
         if config.schedule == "policy":
             load_policy(config.policy)
