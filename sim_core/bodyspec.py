@@ -131,7 +131,11 @@ class BodySpec:
             raise ValueError(f"cannot read the body file {path}: {e.strerror}") from None
         except tomllib.TOMLDecodeError as e:
             raise ValueError(f"the body file {path} is not valid TOML: {e}") from None
-        return cls.from_dict(data.get("body"), data.get("source", {}), where=str(path))
+        try:
+            return cls.from_dict(data.get("body"), data.get("source", {}), where=str(path))
+        except ValueError as e:
+            message = str(e)
+            raise ValueError(message if message.startswith(str(path)) else f"{path}: {message}") from None
 
     @classmethod
     def from_dict(cls, body, source=None, where: str = "body") -> "BodySpec":

@@ -116,6 +116,9 @@ def test_a_body_file_with_an_unknown_field_says_which(tmp_path):
     path.write_text("[body]\nheight = 1.7\n")
     with pytest.raises(ValueError, match="needs mass"):
         BodySpec.from_toml(path)
+    path.write_text("[body]\nheight = 1.7\nmass = 60\nthigh = 0.9\n")
+    with pytest.raises(ValueError, match=f"^{path}: body thigh 0.9 m is outside"):
+        BodySpec.from_toml(path)
 
 
 def test_every_gain_has_a_dimension_and_scales_by_its_rule():
