@@ -3,7 +3,7 @@ everything the body's size sets (the model, the gains, the throws).
 
 A ``BodySpec`` names the body's height (vertex to sole) and mass, and optionally the lengths of its
 segments; a length left out (None) comes from Winter's anthropometric fractions of height as the bundled
-rig rounds them (``WINTER``: the bundled catcher's length over 1.75 m). ``sim_core.model.model_xml`` writes
+rig rounds them (``winter``: the bundled catcher's length over 1.75 m). ``sim_core.model.model_xml`` writes
 the MJCF of a spec by scaling the template rigs/catcher/catcher.xml segment by segment; with
 ``BodySpec.bundled()`` every factor is exactly 1.0 and the template is unchanged.
 
@@ -21,7 +21,7 @@ import functools
 import json
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 RIGS = Path(__file__).resolve().parent.parent / "rigs"
@@ -58,7 +58,7 @@ def winter(name: str, height: float) -> float:
 @dataclass(frozen=True)
 class BodySpec:
     """The catcher's body. height: m, vertex to sole, 1.2-2.3. mass: kg, 30-200. Segment lengths in m
-    (None: Winter's fraction of height, ``WINTER``): upper_arm, forearm, hand, thigh, shin, foot,
+    (None: Winter's fraction of height, ``winter``): upper_arm, forearm, hand, thigh, shin, foot,
     shoulder_width, hip_width, trunk, neck (see TEMPLATE). source: field -> where its value came from
     ("default", "rig", "user", "winter"); not part of equality or the hash.
 
