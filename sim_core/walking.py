@@ -214,12 +214,13 @@ def catch_walk_targets(rng: np.random.Generator, n: int) -> list[np.ndarray]:
     return [np.array([s * rng.uniform(0.4, 1.2), -0.09 + rng.uniform(-0.5, 0.5)]) for s in side]
 
 
-def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float = 3.0, jobs: int = 1) -> dict:
+def evaluate_hurry(n: int, seed: int, gains: dict | None = None, max_time: float = 3.0, jobs: int = 1,
+                   body: BodySpec = BodySpec.bundled()) -> dict:
     """Hurried walks to ``n`` catch standing points (``catch_walk_targets``): how many come NEAR their
     target, how soon (s) and how far they stray after (m), and the falls. ``jobs``: worker processes (the
-    same result)."""
+    same result); ``body``: the catcher's bodyspec.BodySpec (the same targets for every body)."""
     rng = np.random.default_rng(seed)
-    options = {"max_time": max_time, "gains": gains, "hurry": True}
+    options = {"max_time": max_time, "gains": gains, "hurry": True, "body": body}
     rows = list(map_jobs(walk_diagnostics, [(t, None, options) for t in catch_walk_targets(rng, n)], jobs))
     near = [r["time_near"] for r in rows if r["time_near"] is not None]
     return {"n": n, "seed": seed, "near_rate": len(near) / n,

@@ -22,6 +22,10 @@ stance slip (m) beyond 1 cm and half the mean time (s) to come near; ``contact``
 like ``catch`` minus 0.005 per newton of the median peak hand-ball force, so 1 % more catches is worth
 2 N more force.)
 
+``--height H`` (repeatable) scores every trial on bodies of those heights (22 H^2 kg, the gains scaled for
+each by the rule of sim_core/bodyspec.py) and takes the mean of their scores, so the one gains file is
+tuned for all of them; without it, on the bundled body.
+
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
 """
@@ -40,6 +44,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from sim_core.bodyspec import BodySpec  # noqa: E402
 from sim_core.config import CatchConfig  # noqa: E402
 from sim_core.evaluate import evaluate  # noqa: E402
 from sim_core.walking import evaluate_hurry, evaluate_walks  # noqa: E402
@@ -98,13 +103,20 @@ def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> 
     return rate, summary["mean_reward"] or -1e9
 
 
-def run_trial(objective: str, a, tiers, gains: dict) -> dict:
+def run_trial(objective: str, a, tiers, gains: dict, body: BodySpec = BodySpec.bundled()) -> dict:
+    """The summary of one trial's evaluation on ``body`` (``gains`` written for the bundled body)."""
     if objective == "hurry":
-        return evaluate_hurry(a.n, a.seed, gains=gains, jobs=a.jobs)
+        return evaluate_hurry(a.n, a.seed, gains=gains, jobs=a.jobs, body=body)
     if objective in ("walk", "heading"):
-        return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading", jobs=a.jobs)
+        return evaluate_walks(a.n, a.seed, gains=gains, with_heading=objective == "heading", jobs=a.jobs, body=body)
     # the fixed schedule: the gains and thresholds it tunes are the baseline the learned policy is measured against
-    return evaluate(a.n, a.seed, tiers, CatchConfig(schedule="fixed", hold=a.hold), gains=gains, jobs=a.jobs)
+    config = CatchConfig(schedule="fixed", hold=a.hold, body=body)
+    return evaluate(a.n, a.seed, tiers, config, gains=gains, jobs=a.jobs)
+
+
+def bodies_of(heights) -> list[BodySpec]:
+    """The bodies of ``--height`` (BMI 22), or the bundled one alone."""
+    return [BodySpec.from_height(h) for h in heights] if heights else [BodySpec.bundled()]
 
 
 def write_values(path: Path, values: dict) -> None:
@@ -141,6 +153,8 @@ def main(argv=None) -> int:
                    help="catch and contact: score lost per metre of mean stance-foot slip beyond 1 cm")
     p.add_argument("--hold", type=float, default=CatchConfig.hold,
                    help="s each catch episode runs on after contact: longer holds count the falls that come after a catch")
+    p.add_argument("--height", action="append", type=float,
+                   help="score each trial on a body this tall (m, 22 H^2 kg; repeatable; default: the bundled body)")
     p.add_argument("--write", action="store_true", help=f"write the best values into {GAINS_TOML}")
     a = p.parse_args(argv)
     params = [parse_param(t) for t in a.param]
@@ -150,9 +164,13 @@ def main(argv=None) -> int:
     current = {(s, k): _get(base, s, k) for s, k, _, _ in params}
     trials = [current] + [{(s, k): draw(rng, lo, hi) for s, k, lo, hi in params} for _ in range(a.trials)]
     best = None
+    bodies = bodies_of(a.height)
     for i, values in enumerate(trials):
-        summary = run_trial(a.objective, a, tiers, with_values(base, values))
-        sc = score(summary, a.objective, a.slip_weight)
+        summaries = [run_trial(a.objective, a, tiers, with_values(base, values), body) for body in bodies]
+        scores = [score(s, a.objective, a.slip_weight) for s in summaries]
+        sc = tuple(float(np.mean(parts)) for parts in zip(*scores))
+        summary = {**summaries[0], **{k: float(np.mean([s[k] for s in summaries])) for k in
+                                      ("catch_rate", "success_rate", "near_rate", "fall_rate") if k in summaries[0]}}
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
         peak = f"peak {summary['median_peak_hand_force']:.1f} N  " if "median_peak_hand_force" in summary else ""
         rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
