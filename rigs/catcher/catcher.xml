@@ -18,6 +18,8 @@
     thorax + abdomen      0.355        24.85       (shoulder height 0.818 H = 1.43)
     pelvis                0.142         9.94       (hip joint height 0.530 H = 0.93)
   Total 70.0 kg. Geom masses below carry these values; MuJoCo derives inertias from the shapes.
+  This is the bundled body and the template of every other: sim_core/model.py scales it segment by segment
+  for a sim_core.bodyspec.BodySpec of another height, mass or proportions (docs/method.md).
 
   Joints are groups of hinges named <joint>_<axis> (for example hip.L_x). Their ranges, torque limits and
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
