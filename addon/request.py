@@ -216,6 +216,13 @@ class RigBody:
     measured: object
 
     @property
+    def scale(self) -> float:
+        """World metres per simulated metre: 1 for the height the rig measures; with Height overridden,
+        measured / given, so the rig and the scene around it (thrower, target, ball) are read at the
+        character's real size."""
+        return 1.0 if self.spec.source.get("height") == "rig" else self.measured.height / self.spec.height
+
+    @property
     def hand_ratio(self) -> float:
         """The rig's hand (wrist to fingertips, as measured, at the body's height) over the body's: 1 when
         the body took the rig's hand, else the ratio to Winter's (``solve.RetargetOptions.hand_ratio``)."""
@@ -236,8 +243,8 @@ def _body_labels(settings, armature, m) -> dict:
 def rig_body(context, armature, bones: dict) -> RigBody:
     """Measure ``armature`` through ``bones`` (body -> rig bone) and build its BodySpec with the panel's
     Height and Mass overrides. CatchInputError in the panel's words: a bone of zero length, or a value
-    out of the body's range ("The height of 'Hero' (2.61 m, head to sole) must be ...; scale the
-    armature or override Height in Catch > Body")."""
+    out of the body's range ("The height of 'Hero' (2.61 m, head to sole) is outside 1.2-2.3 m; scale
+    the armature or override Height in Catch > Body")."""
     from .retarget import apply, measure
 
     settings = context.scene.catch_motion
@@ -264,8 +271,8 @@ def rig_body(context, armature, bones: dict) -> RigBody:
 
 def catcher_frame_of(context, armature):
     """(world Matrix of ``armature``'s catcher frame, RetargetTarget or None for the bundled rig). With
-    Body from Rig (the default) the frame's floor is the rig's sole and the target carries the rig's
-    body, retargeted without a lean."""
+    Body from Rig (the default) the frame's floor is the rig's sole, its scale ``RigBody.scale``, and the
+    target carries the rig's body, retargeted without a lean."""
     if is_bundled_rig(armature):
         return armature.matrix_world.copy(), None
     from .retarget import apply, rig_map
@@ -276,7 +283,7 @@ def catcher_frame_of(context, armature):
     if context.scene.catch_motion.body_from_rig:
         rb = rig_body(context, armature, bones)
         body = rb.spec
-        frame = apply.catcher_frame(armature, bones, floor=rb.measured.sole)
+        frame = apply.catcher_frame(armature, bones, floor=rb.measured.sole, scale=rb.scale)
         options = dataclasses.replace(options, reach_assist=False, hand_ratio=rb.hand_ratio)
     else:
         frame = apply.catcher_frame(armature, bones)

@@ -1,8 +1,8 @@
 """Bake a simulated catch onto a foreign armature (Rigify, Mixamo, a custom rig) as a new take.
 
 The rig's *catcher frame* (where the simulation runs, see ``catcher_frame``): origin on the rig's floor
-between its hips, Z up (world), +X towards the rig's left side, so the rig faces -Y; unit scale. The
-throw is read in that frame and the ball is drawn in it, so neither the rig's object transform (a Mixamo
+between its hips, Z up (world), +X towards the rig's left side, so the rig faces -Y; unit scale (or the
+scale of a Height the animator gave the rig, see ``catcher_frame``). The throw is read in that frame and the ball is drawn in it, so neither the rig's object transform (a Mixamo
 import's 90 degree turn and 0.01 scale, say) nor its bone rolls matter.
 
 ``bake_retargeted_take`` computes the bone poses with ``solve.retarget`` (plain numpy), turns them into
@@ -79,8 +79,10 @@ def _axes(armature, bones: dict) -> Matrix:
     return Matrix((x, z.cross(x), z)).transposed()
 
 
-def catcher_frame(armature, bones: dict, *, floor: float | None = None) -> Matrix:
-    """World matrix of the rig's catcher frame (rigid, unit scale); ``bones``: body -> rig bone name.
+def catcher_frame(armature, bones: dict, *, floor: float | None = None, scale: float = 1.0) -> Matrix:
+    """World matrix of the rig's catcher frame (rigid; uniform ``scale``, world metres per simulated
+    metre, 1 unless the animator gave the rig another height than it measures); ``bones``: body -> rig
+    bone name.
 
     From the rest pose and the object transform, then moved with the pelvis bone's parent as posed now
     (call after a depsgraph update). ``floor``: world z of the floor at rest (the rig's sole, see
@@ -99,7 +101,7 @@ def catcher_frame(armature, bones: dict, *, floor: float | None = None) -> Matri
         floor = ankle_height - scale * src_ankle
     m = rot.to_4x4()
     m.translation = (hips.x, hips.y, floor)
-    return _placed_by_root_parent(armature, bones, m)
+    return _placed_by_root_parent(armature, bones, m) @ Matrix.Diagonal((scale, scale, scale, 1.0))
 
 
 def _bones_at(armature, name: str, *, deform: bool = False) -> list:

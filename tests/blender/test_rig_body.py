@@ -274,3 +274,27 @@ def test_a_step_catch_leans_only_without_the_rig_body(bpy_session, catch_addon, 
         lean[from_rig] = take["info"]["retarget"]["max_lean_deg"]
         assert take["info"]["body"]["height"] == pytest.approx(1.983 if from_rig else 1.75, abs=0.002)
     assert lean[True] == 0.0 and lean[False] > 5.0, lean
+
+
+def test_height_override_reads_the_scene_at_that_size(bpy_session, catch_addon):
+    """Height 1.60 m on the 1.74 m Mixamo rig: the catcher frame is scaled 1.74 / 1.60, so the rig, the
+    throw objects and the ball are read at the character's given size; the body still has the rig's
+    proportions and the bake needs neither a root scale nor a lean."""
+    bpy = bpy_session
+    bpy.ops.wm.read_homefile(use_empty=True)
+    context = bpy.context
+    request = importlib.import_module(ADDON_MODULE + ".addon.request")
+    rig = mixamo_armature(context)
+    settings = context.scene.catch_motion
+    settings.use_body_height, settings.body_height = True, 1.60
+    frame = place_throw(context, rig, (0.3 * 1.6 / 1.75, 0.0, 1.3 * 1.6 / 1.75))
+    assert frame.to_scale()[0] == pytest.approx(1.7412 / 1.60, abs=1e-3)
+    _, req, _ = request.catch_request(context)
+    assert req.throw.to_dict()["release"] == pytest.approx([0.0, -6.0, 1.6], abs=1e-4)
+    take = generate_on(context, rig)
+    info = take["info"]
+    assert info["outcome"] == "caught", info
+    assert info["body"]["height"] == 1.60 and info["body"]["source"]["height"] == "user"
+    assert info["retarget"]["root_scale"] == pytest.approx(1.0, abs=0.01)
+    assert info["retarget"]["max_lean_deg"] == 0.0
+    assert take["ball"].matrix_world.to_scale()[0] == pytest.approx(1.7412 / 1.60, abs=1e-3)
