@@ -15,8 +15,8 @@ scaled for each body as the suite scales them) are caught and baked on each rig 
 it (``request.catch_request``'s body, frame and options, ``operators.bake_request``): the Rigify rig scaled
 to each of ``--heights`` and the Mixamo test rig. Per rig the JSON gives the outcomes, the largest lean
 added (``max_lean_deg``), the largest joint error of the bake and, over the caught takes, the largest
-distance from the catching hand (its nearest deform bone: hand, palm or finger) to the ball's surface at
-the catch frame.
+distance from the catching hand (its nearest deform bone: hand, palm or finger; with both hands the
+farther hand) to the ball's surface at the catch frame.
 """
 
 from __future__ import annotations
@@ -74,18 +74,22 @@ def _segment_distance(p, a, b) -> float:
 
 def hand_gap(context, rig, take, info) -> float:
     """m from the catching hand to the ball's surface at the catch frame: the nearest of the hand's
-    deform bones (the mapped hand bone's wrist group, palm and fingers included), head-tail segments."""
+    deform bones (the mapped hand bone's wrist group, palm and fingers included), head-tail segments; for
+    a catch with both hands the farther of the two."""
     apply = importlib.import_module(PKG + ".addon.retarget.apply")
     context.scene.frame_set(take.catch_frame)
-    side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
+    sides = {"left": ("L",), "right": ("R",)}.get(info["strategy"], ("L", "R"))
     mw = rig.matrix_world
     ball = np.array(list(take.ball.matrix_world.translation))
     gaps = []
-    for bone in apply._bones_at(rig, info["retarget"]["bones"][f"hand.{side}"], deform=True):
-        pb = rig.pose.bones[bone.name]
-        head, tail = (np.array(list(mw @ p)) for p in (pb.head, pb.tail))
-        gaps.append(_segment_distance(ball, head, tail))
-    return min(gaps) - float(info["throw"]["ball"]["radius"])
+    for side in sides:
+        near = []
+        for bone in apply._bones_at(rig, info["retarget"]["bones"][f"hand.{side}"], deform=True):
+            pb = rig.pose.bones[bone.name]
+            head, tail = (np.array(list(mw @ p)) for p in (pb.head, pb.tail))
+            near.append(_segment_distance(ball, head, tail))
+        gaps.append(min(near))
+    return max(gaps) - float(info["throw"]["ball"]["radius"])
 
 
 def bake_suite(bpy, rig, *, takes: int, seed: int, tier: str) -> dict:
