@@ -10,18 +10,21 @@ from .takes import draw_takes
 def draw_body(layout, context, armature) -> None:
     """The "Body" box: the simulated body's height and mass, read from the rig (or the bundled
     catcher's), with the Height and Mass overrides; a rig that cannot be measured shows why."""
+    from ..sim_core.bodyspec import BodySpec
     from .request import rig_body
     from .scene_setup import describe_error, is_bundled_rig
 
     settings = context.scene.catch_motion
     box = layout.box()
     box.label(text="Body", icon='OUTLINER_OB_ARMATURE')
+    bundled = BodySpec.bundled()
+    bundled_text = f"Bundled catcher: {bundled.height:g} m, {bundled.mass:g} kg"
     if is_bundled_rig(armature):
-        box.label(text="Bundled catcher: 1.75 m, 70 kg")
+        box.label(text=bundled_text)
         return
     box.prop(settings, "body_from_rig")
     if not settings.body_from_rig:
-        box.label(text="Bundled catcher: 1.75 m, 70 kg, fitted to the rig")
+        box.label(text=f"{bundled_text}, fitted to the rig")
         return
     try:
         from .retarget import rig_map
@@ -38,7 +41,7 @@ def draw_body(layout, context, armature) -> None:
             box.label(text=f"The rig measures {m.height:.2f} m head to sole")
         guessed = [n.replace("_", " ") for n, v in spec.source.items() if v == "winter" and n != "foot"]
         if guessed:
-            box.label(text=f"Winter's {', '.join(guessed)} (the rig's is implausible)", icon='INFO')
+            box.label(text=f"Winter's {', '.join(guessed)} (implausible on the rig)", icon='INFO')
     for use, value in (("use_body_height", "body_height"), ("use_body_mass", "body_mass")):
         row = box.row(heading=settings.bl_rna.properties[value].name)
         row.prop(settings, use, text="")
