@@ -60,7 +60,7 @@ class CATCH_MOTION_OT_preview_throw(bpy.types.Operator):
             inverse = armature.matrix_world.inverted() @ rig.frame
             for obj in (shown.path, shown.hand, shown.com):
                 obj.matrix_parent_inverse = inverse
-        settings.plan_text = preview.plan_summary(plan)
+        settings.plan_text = preview.plan_summary(plan, request.config.body)
         settings.plan_strategy = "" if plan.declined else plan.strategy
         settings.plan_time = 0.0 if plan.declined else float(plan.interception_time)
         context.view_layer.objects.active.select_set(True)

@@ -125,9 +125,10 @@ def _finite_or_zero(p) -> tuple:
     return tuple(p) if p.shape == (3,) and np.all(np.isfinite(p)) else (0.0, 0.0, 0.0)
 
 
-def plan_summary(plan) -> str:
+def plan_summary(plan, body=None) -> str:
     """One line for the panel, e.g. "right hand, interception in 0.92 s" (", after a lunge" or ", after
-    walking 0.80 m" when the body moves first)."""
+    walking 0.80 m" when the body moves first: from the standing COM of ``body``, the BodySpec planned
+    with, default the bundled one)."""
     if plan.declined:
         return f"Declined: {plan.reason}" if plan.reason else "Declined: the ball is out of reach"
     hands = "both hands" if plan.strategy == "both" else f"{plan.strategy} hand"
@@ -135,6 +136,8 @@ def plan_summary(plan) -> str:
     if plan.step is not None:
         move = ", after a lunge"
     elif plan.walk_to is not None:
-        from ..sim_core.planner import STANDING_COM
-        move = f", after walking {float(np.linalg.norm(plan.walk_to - STANDING_COM[:2])):.2f} m"
+        from ..sim_core.bodyspec import BodySpec
+        from ..sim_core.planner import geometry
+        standing = geometry(BodySpec.bundled() if body is None else body).standing_com
+        move = f", after walking {float(np.linalg.norm(plan.walk_to - standing[:2])):.2f} m"
     return f"{hands}, interception in {plan.interception_time:.2f} s{move}"
