@@ -16,7 +16,7 @@ it (``request.catch_request``'s body, frame and options, ``operators.bake_reques
 to each of ``--heights`` and the Mixamo test rig. Per rig the JSON gives the outcomes, the largest lean
 added (``max_lean_deg``), the largest joint error of the bake and, over the caught takes, the largest
 distance from the catching hand (its nearest deform bone: hand, palm or finger; with both hands the
-farther hand) to the ball's surface at the catch frame.
+farther hand) to the ball's surface at the catch frame, its median and how many are within 3 cm.
 """
 
 from __future__ import annotations
@@ -115,7 +115,9 @@ def bake_suite(bpy, rig, *, takes: int, seed: int, tier: str) -> dict:
             gaps.append(hand_gap(context, rig, take, info))
     return {"body_height": target.body.height, "body_mass": target.body.mass, "n": takes, "outcomes": outcomes,
             "max_lean_deg": max(leans), "max_joint_error": round(max(errors), 4),
-            "max_hand_to_ball_surface": round(max(gaps), 4) if gaps else None}
+            "max_hand_to_ball_surface": round(max(gaps), 4) if gaps else None,
+            "median_hand_to_ball_surface": round(float(np.median(gaps)), 4) if gaps else None,
+            "caught_within_3cm": sum(g <= 0.03 for g in gaps)}
 
 
 def scaled(rig, height: float):
