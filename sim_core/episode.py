@@ -315,6 +315,7 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
         "peak_give_force": round(grasp.peak_give_force, 3),
         "f_max": f_max,
         "hand_travel": round(grasp.hand_travel, 4),
+        "catch_hand": next(iter(grasp.grasped), None),
         "stopping_distance": None if give is None else round(give, 4),
         "peak_within_bound": grasp.peak_hand_force <= PEAK_BOUND * f_max if caught else None,
         "travel_within_bound": abs(grasp.hand_travel / give - 1.0) <= TRAVEL_BOUND if caught and give else None,

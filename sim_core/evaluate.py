@@ -1,4 +1,5 @@
-"""Evaluation over the standard throw suite: rates overall and per tier, phase use, reward, honesty."""
+"""Evaluation over the standard throw suite: rates overall and per tier, phase use, reward, honesty, and
+the realism measures of the catches against people's (sim_core/realism.py)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+from . import realism
 from .config import CatchConfig
 from .episode import simulate
 from .result import PHASES
@@ -32,7 +34,8 @@ def run_one(args: tuple) -> dict:
             "travel_within_bound": r.diagnostics["travel_within_bound"],
             "hand_travel": r.diagnostics["hand_travel"], "stopping_distance": r.diagnostics["stopping_distance"],
             "steps": r.diagnostics["steps"], "mean_stance_slip": r.diagnostics["mean_stance_slip"],
-            "sim_seconds": r.diagnostics["sim_seconds"], "wall_seconds": r.diagnostics["wall_seconds"]}
+            "sim_seconds": r.diagnostics["sim_seconds"], "wall_seconds": r.diagnostics["wall_seconds"],
+            "realism": realism.episode_measures(r)}
 
 
 def evaluate(n: int, seed: int, tiers=TIERS, config: CatchConfig = CatchConfig(), jobs: int = 1,
@@ -99,6 +102,7 @@ def summarise(episodes: list[dict]) -> dict:
         ratio = [e["hand_travel"] / e["stopping_distance"] for e in caught if e["stopping_distance"]]
         out["median_travel_over_stopping_distance"] = float(np.median(ratio)) if ratio else None
         out["share_travel_within_30pct"] = float(np.mean([e["travel_within_bound"] for e in caught]))
+    out["realism"] = realism.summarise([e["realism"] for e in caught])       # how people catch, over catches
     sim = sum(e["sim_seconds"] for e in episodes)
     wall = sum(e["wall_seconds"] for e in episodes)
     out["realtime_factor"] = round(sim / wall, 2) if wall else None

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .realism import episode_measures
+
 PHASES = ("ready", "reaching", "adapting", "catching")
 OUTCOMES = ("caught", "fell", "missed", "declined")
 FORMAT_VERSION = 1
@@ -33,7 +35,8 @@ class EpisodeResult:
     phases: [{"phase", "start", "end"}] in s. diagnostics: floats such as max_external_force (N, must be
     0), max_torque_fraction, peak_hand_force (N, of everything but gravity on the ball after contact),
     peak_give_force (N, the same from grasp.IMPACT_TIME s after contact: the give, without the impact),
-    hand_travel (m), stopping_distance (m), sim_seconds, wall_seconds. throw: ThrowSpec.to_dict(). seed,
+    hand_travel (m), stopping_distance (m), catch_hand ("L" or "R": the hand that touched first, or
+    None), sim_seconds, wall_seconds. throw: ThrowSpec.to_dict(). seed,
     policy, version: provenance.
     """
 
@@ -74,7 +77,8 @@ class EpisodeResult:
         return int(math.ceil(self.catch_time * self.fps - 1e-9))
 
     def summary(self) -> dict:
-        """The ``catch --json`` object of the design sketch."""
+        """The ``catch --json`` object of the design sketch, with the take's ``realism`` measures
+        (realism.episode_measures)."""
         d = {
             "outcome": self.outcome,
             "reason": self.reason,
@@ -88,6 +92,7 @@ class EpisodeResult:
             "throw": self.throw,
         }
         d.update(self.diagnostics)
+        d["realism"] = episode_measures(self)
         return finite(d)
 
     def save(self, path) -> Path:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sim_core.config import CatchConfig
-from sim_core.episode import Episode
+from sim_core.episode import Episode, simulate
 from sim_core.model import BallSpec
 from sim_core.result import EpisodeResult
 from sim_core.simulation import FALL_PELVIS_HEIGHT, Simulation, standing_state
@@ -100,3 +100,22 @@ def test_the_standing_state_is_settled_and_cached():
     first = standing_state(BallSpec())
     assert standing_state(BallSpec()) is first
     assert 0.9 < first[2] < 1.05                                 # m, COM height
+
+
+def test_a_catch_reports_its_realism_measures_and_eval_summarises_them():
+    """``catch --json`` carries the take's realism measures (sim_core/realism.py); ``eval --json`` their
+    medians and shares in the human ranges over the catches."""
+    from sim_core.evaluate import evaluate
+    from sim_core.realism import MEASURES
+    r = simulate(THROW, CatchConfig(fps=60.0), seed=3)
+    m = r.summary()["realism"]
+    assert set(m) == set(MEASURES)
+    assert r.outcome == "caught" and r.summary()["catch_hand"] in ("L", "R")
+    assert all(m[k] is not None for k in ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact",
+                                         "foot_skate_m", "gaze_error_deg"))
+    drawn = r.diagnostics["reaction_time"]                 # s, the catcher's visual delay
+    assert drawn - 1 / 60 <= m["reaction_time"] <= drawn + 0.1
+    json.dumps(r.summary(), allow_nan=False)
+    e = evaluate(3, 93011)
+    assert set(e["realism"]) == set(MEASURES) | {"overall", "catches"}
+    assert e["realism"]["catches"] == round(e["catch_rate"] * 3)
