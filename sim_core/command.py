@@ -32,6 +32,7 @@ class Command:
     gains), the catching phases' own. hurry: walk with the hurried gait (gains.toml [hurry] over [walk]),
     as a catcher does on its way to the ball. speed: m/s, the walk goes no faster than this (None: the
     gait's top speed), so that a catcher with time to spare does not come early and run past.
+    look_at: (point (3,) m, velocity (3,) m/s) the head turns toward (gaze.Gaze; None: it faces ahead).
     """
 
     com: np.ndarray | None = None
@@ -42,3 +43,4 @@ class Command:
     com_gains: tuple | None = None
     hurry: bool = False
     speed: float | None = None
+    look_at: tuple | None = None

@@ -33,7 +33,7 @@ from .throws import ThrowSpec
 # how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
 # (make policy) and commits both; a change that keeps every result bit for bit keeps it. The policy's
 # fingerprint holds it.
-EPISODE_VERSION = 1
+EPISODE_VERSION = 2
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -76,6 +76,7 @@ class Episode:
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
+        self.caught_at = None             # (3,) m where the ball was at the first tick after contact (look_at)
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
@@ -131,7 +132,7 @@ class Episode:
 
     def control(self, t: float) -> None:
         """One controller tick: the phase decisions and the body's Command, then the simulation's tick."""
-        command = Command()
+        command = Command(look_at=self.look_at(t))
         if t >= self.reaction:
             self.move_body(t, command)
             if self.sides and self.grasp.give is None:
@@ -139,6 +140,18 @@ class Episode:
             elif self.sides:
                 self.follow_give(t, command)
         self.sim.tick(command)
+
+    def look_at(self, t: float) -> tuple:
+        """(point (3,) m, velocity (3,) m/s or None) the head turns toward (gaze.Gaze): the thrower's hand
+        (the release point) until the reaction, then the ball, and from contact on the point of the catch."""
+        if t < self.reaction:
+            return self.throw.release, None
+        if self.contact_time is None:
+            d, L = self.data, self.layout
+            return d.qpos[L.ball_qpos:L.ball_qpos + 3], d.qvel[L.ball_dof:L.ball_dof + 3]
+        if self.caught_at is None:
+            self.caught_at = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3].copy()
+        return self.caught_at, None
 
     def move_body(self, t: float, command: Command) -> None:
         """The plan's lunge step or walk to the standing point, into ``command``."""

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .gaze import EYES
 from .model import RIGS
 
 HUMAN_RANGES = RIGS / "human_ranges.toml"
@@ -31,7 +32,6 @@ REST_SPEED = 0.20          # m/s, a hand slower than this relative to the pelvis
 FLAT_HEIGHT = 0.01         # m, a foot within this of its height at frame 0 stands on the floor
 FLAT_FRAMES = 3            # frames, the shortest stance that counts for foot skate
 SOLE = (0.0, -0.08, -0.07)  # m, the middle of the sole in a foot body's frame (the foot box, catcher.xml)
-EYES = (0.0, -0.09, 0.14)  # m, the eyes in the head body's frame: the front of the head sphere (catcher.xml)
 FORWARD = (0.0, -1.0, 0.0)  # the head's forward axis in its own frame (the catcher faces -Y at rest)
 
 

@@ -6,7 +6,7 @@ Fig. 3.6: joint PD toward a standing pose, a virtual COM force through both legs
 base, and a virtual pelvis torque distributed to the hips), ``stepping.Stepping`` (when and where to step,
 the swing and stance legs while walking) and ``reaching.Reaching`` (Fig. 3.7: a virtual force at each
 active palm through its arm and a share through the waist); ``feet.Feet`` holds the feet's geometry.
-Anti-gravity runs on every segment.
+Anti-gravity runs on every segment; ``gaze.Gaze`` turns the neck's PD targets toward what the head looks at.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from .balance import Balance
 from .body import body_facts
 from .command import Command
 from .feet import Feet
+from .gaze import Gaze
 from .model import RIGS, SIDES, Layout
 from .reaching import Reaching
 from .stepping import Stepping
@@ -45,8 +46,8 @@ class WholeBody:
     """Standing, stepping, walking and reaching for the catcher, as joint PD targets plus feed-forward
     torques; ``step(data, command)`` once per controller tick. ``ready``: stand in the catcher's ready
     stance, feet apart (gains.toml [stand] ready_abduction_deg), instead of the plain standing pose.
-    Parts: ``feet``, ``balance``, ``stepping`` (its ``stepper`` machine also as ``stepper``) and
-    ``reaching``; ``facts`` the model's body.BodyFacts."""
+    Parts: ``feet``, ``balance``, ``stepping`` (its ``stepper`` machine also as ``stepper``),
+    ``reaching`` and ``gaze``; ``facts`` the model's body.BodyFacts."""
 
     def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False):
         self.model, self.layout = model, layout
@@ -64,6 +65,7 @@ class WholeBody:
         self.balance = Balance(layout, self.gains, self.kin, self.feet, self.facts.g)
         self.stepping = Stepping(layout, self.gains, self.kin, self.servo, self.feet, self.balance, self.facts)
         self.reaching = Reaching(model, layout, self.gains, self.kin, self.facts)
+        self.gaze = Gaze(model, layout, *pd["neck"], self.gains["gaze"]["max_speed"])
         self.stepper = self.stepping.stepper
 
     @property
@@ -116,6 +118,8 @@ class WholeBody:
                 tau += stepping.single_stance(data, walking, q_des)
             for side, hand in command.hands.items():
                 self.reaching.add_reach(data, side, hand, q_des, tau)
+            if command.look_at is not None:
+                q_des[self.gaze.x], q_des[self.gaze.z] = self.gaze.targets(data, *command.look_at)
         finally:
             self.feet.end_tick()
             self.balance.end_tick()

@@ -113,6 +113,7 @@ def test_a_catch_reports_its_realism_measures_and_eval_summarises_them():
     assert r.outcome == "caught" and r.summary()["catch_hand"] in ("L", "R")
     assert all(m[k] is not None for k in ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact",
                                          "foot_skate_m", "gaze_error_deg"))
+    assert m["gaze_error_deg"] < 15.0                      # the head follows the ball (sim_core/gaze.py)
     drawn = r.diagnostics["reaction_time"]                 # s, the catcher's visual delay
     assert drawn - 1 / 60 <= m["reaction_time"] <= drawn + 0.1
     json.dumps(r.summary(), allow_nan=False)

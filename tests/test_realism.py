@@ -164,3 +164,52 @@ def test_summarise_gives_medians_shares_and_overall():
     assert s["give_m"]["median"] == pytest.approx(0.2) and s["give_m"]["share_in_human_range"] == 0.75
     empty = realism.summarise([])
     assert empty["overall"] is None and empty["reaction_time"]["median"] is None
+
+
+# ---- gaze (sim_core/gaze.py) ----------------------------------------------------------------------------
+
+def standing_catcher():
+    """Model, data and layout of the catcher standing (ball parked)."""
+    from sim_core.model import BallSpec, Layout, load_model
+    from sim_core.simulation import standing_state
+    ball = BallSpec()
+    model = load_model(ball)
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:], _ = standing_state(ball)
+    mujoco.mj_forward(model, data)
+    return model, data, Layout(model)
+
+
+def head_error_deg(model, data, layout, point) -> float:
+    """deg between the head's forward axis and ``point`` seen from the eyes, as realism measures it."""
+    head = layout.model_body("head")
+    return realism.gaze_error(data.xpos[head][None], data.xquat[head][None], np.asarray(point, float)[None],
+                              slice(0, 1))
+
+
+@pytest.mark.parametrize("point", [(1.0, -4.0, 3.0), (-2.0, -3.0, 1.0), (0.3, -0.6, 1.0)])
+def test_gaze_targets_point_the_head_at_the_ball(point):
+    from sim_core.gaze import Gaze
+    model, data, layout = standing_catcher()
+    gaze = Gaze(model, layout, 60.0, 6.0, max_speed=1e9)
+    for _ in range(3):                        # the eyes move with the head: a few rounds settle them
+        data.time += 0.008
+        x, z = gaze.targets(data, np.array(point))
+        data.qpos[layout.qpos[gaze.x]], data.qpos[layout.qpos[gaze.z]] = x, z
+        mujoco.mj_forward(model, data)
+    assert head_error_deg(model, data, layout, point) < 0.5
+
+
+def test_gaze_stays_within_the_neck_and_turns_at_most_max_speed():
+    from sim_core.gaze import Gaze
+    model, data, layout = standing_catcher()
+    gaze = Gaze(model, layout, 60.0, 6.0, max_speed=1e9)
+    x, z = gaze.targets(data, np.array([0.0, 3.0, 1.6]))            # behind the catcher's head
+    lo_x, hi_x = model.jnt_range[layout.jnt[gaze.x]]
+    lo_z, hi_z = model.jnt_range[layout.jnt[gaze.z]]
+    assert lo_x <= x <= hi_x and lo_z <= z <= hi_z
+    slow = Gaze(model, layout, 60.0, 6.0, max_speed=4.0)
+    x0, z0 = slow.targets(data, np.array([0.0, -5.0, 1.65]))         # straight ahead: about (0, 0)
+    data.time += 0.008
+    x1, z1 = slow.targets(data, np.array([5.0, -5.0, 1.65]))         # 45 degrees aside, one tick later
+    assert abs(z1 - z0) == pytest.approx(4.0 * 0.008) and abs(x1 - x0) <= 4.0 * 0.008 + 1e-12
