@@ -3,12 +3,17 @@ hold check, and the contact force and give travel a catch reports."""
 
 from __future__ import annotations
 
+import functools
 import math
+import tomllib
 
 import mujoco
 import numpy as np
 
+from .model import RIGS, BallSpec
 from .simulation import Simulation
+
+HANDS_TABLE = RIGS / "human_ranges.toml"     # its [one_hand] table: the balls one hand can catch
 
 HOLD_SPEED = 0.1           # m/s, ball speed relative to the hand that counts as held
 HOLD_WITHIN = 0.3          # s after contact
@@ -16,6 +21,25 @@ GRIP_DECELERATION = 2600.0  # m/s^2: the grasp breaks (the ball bounces out) if 
                             # this (150 N on a tennis ball, 1.6 kN on a basketball held by the hands)
 IMPACT_TIME = 0.02         # s after contact that count as the impact (the contacts' time constant,
                            # model.GRASP_TIMECONST); the give's own force is the peak after it
+
+
+@functools.lru_cache(maxsize=2)
+def one_hand_limits(path: str = str(HANDS_TABLE)) -> tuple[float, float]:
+    """(radius m, mass kg): the largest and heaviest ball one hand catches (``[one_hand]`` of ``path``,
+    rigs/human_ranges.toml, where its reasoning is)."""
+    with open(path, "rb") as f:
+        table = tomllib.load(f).get("one_hand", {})
+    try:
+        return float(table["radius"]), float(table["mass"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{path}: [one_hand] needs radius (m) and mass (kg) numbers ({e})") from e
+
+
+def one_hand_holds(ball: BallSpec) -> bool:
+    """Whether one hand can catch ``ball``: no larger and no heavier than ``one_hand_limits``; a larger
+    or heavier one is caught with both hands (planner.choose_strategy)."""
+    radius, mass = one_hand_limits()
+    return ball.radius <= radius and ball.mass <= mass
 
 
 class Grasp:

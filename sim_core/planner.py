@@ -24,6 +24,7 @@ import numpy as np
 
 from .body import STANDING_COM, catcher_body
 from .config import CatchConfig
+from .grasp import one_hand_holds
 from .result import PHASES
 from .skills import load_gains
 from .throws import ThrowSpec
@@ -75,9 +76,12 @@ class Plan:
 
 
 def choose_strategy(throw: ThrowSpec, forced: str = "auto") -> str:
-    """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3)."""
+    """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3);
+    both for a ball too large or heavy for one hand."""
     if forced != "auto":
         return {"left": "left", "right": "right", "both": "both"}[forced]
+    if not one_hand_holds(throw.ball):
+        return "both"                       # too large or heavy for one hand (grasp.one_hand_holds)
     t = throw.time_at_plane(0.0)
     x = float(throw.position(t if math.isfinite(t) else 1.0)[0])
     if abs(x) < MIDLINE:
@@ -125,7 +129,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     point = path[i]
     step = walk_to = None
     if kind == "lunge":
-        side = sides_of(strategy)[0]
+        side = "L" if lateral[0] > 0 else "R"          # the foot on the ball's side steps out
         foot = np.array([0.09 if side == "L" else -0.09, -0.04])
         step = (side, foot + LUNGE_FOOT_RATIO * shift[:2])
     elif kind == "walk":
@@ -178,14 +182,12 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     """The ways the body may move to reach a ball, in the order they are tried: (kind "stand" | "lunge" |
     "walk", body shift (3,) m, arm reach m, how far behind the frontal plane a ball beside the body may be
     met m, earliest time s after release the hand can meet the ball there). ``lateral`` (3,) the unit
-    vector toward the side the ball passes. Two hands only stand; one hand lunges (one wide side step,
+    vector toward the side the ball passes. The body lunges (one wide side step,
     the smallest shift first, then the widest with a full lean), then walks to a standing point
     (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
     plus the distance over ``walk_speed`` m/s at the earliest."""
     zero = np.zeros(3)
     moves = [("stand", zero, REACH, 0.0, 0.0)]
-    if strategy == "both":
-        return moves
     moves += [("lunge", shift * lateral, REACH, 0.0, LUNGE_READY) for shift in LUNGE_SHIFTS]
     moves.append(("lunge", LUNGE_SHIFTS[-1] * lateral, LEAN_REACH, LEAN_BEHIND, LUNGE_READY))
     walks = walk_shifts(float(lateral[0]), tuple(WALK_LATERAL), tuple(WALK_DEPTH))

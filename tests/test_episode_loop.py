@@ -120,3 +120,22 @@ def test_a_catch_reports_its_realism_measures_and_eval_summarises_them():
     e = evaluate(3, 93011)
     assert set(e["realism"]) == set(MEASURES) | {"overall", "catches"}
     assert e["realism"]["catches"] == round(e["catch_rate"] * 3)
+
+
+def test_a_basketball_is_never_caught_one_handed():
+    """A ball too large or heavy for one hand (rigs/human_ranges.toml [one_hand]) is caught with both:
+    a basketball (0.6 kg, radius 0.12 m) on throws that a tennis ball is caught one-handed on."""
+    from sim_core.grasp import one_hand_holds
+    from sim_core.model import BallSpec
+    from sim_core.planner import choose_strategy
+    from sim_core.throws import sample_throw
+    basketball = BallSpec(0.6, 0.12)
+    assert not one_hand_holds(basketball) and one_hand_holds(BallSpec())
+    rng = np.random.default_rng(93013)
+    throws = [sample_throw(rng, "reach").throw for _ in range(12)]
+    assert {choose_strategy(t) for t in throws} != {"both"}                  # a tennis ball: one hand too
+    for t in throws:
+        assert choose_strategy(ThrowSpec(t.release, t.velocity, basketball)) == "both"
+    one_handed = next(t for t in throws if choose_strategy(t) != "both")
+    r = simulate(ThrowSpec(one_handed.release, one_handed.velocity, basketball), seed=1)
+    assert r.strategy == "both" and r.outcome in ("caught", "missed", "declined")
