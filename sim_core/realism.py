@@ -28,7 +28,8 @@ MEASURES = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "g
 
 MOVE_HAND_SPEED = 0.15     # m/s, a hand faster than this (relative to the pelvis) has started to move
 MOVE_PELVIS_SPEED = 0.10   # m/s, a pelvis faster than this has started to move
-REST_SPEED = 0.20          # m/s, a hand slower than this relative to the pelvis has come to rest (give)
+REST_SPEED = 0.20          # m/s, a hand slower than this relative to the pelvis has come to rest (give),
+STOP_SHARE = 0.5           # and so has one at a local minimum of its speed below this share of its peak
 FLAT_HEIGHT = 0.01         # m, a foot within this of its height at frame 0 stands on the floor
 FLAT_FRAMES = 3            # frames, the shortest stance that counts for foot skate
 SOLE = (0.0, -0.08, -0.07)  # m, the middle of the sole in a foot body's frame (the foot box, catcher.xml)
@@ -150,19 +151,34 @@ def hand_speed_at_contact(times: np.ndarray, hand: np.ndarray, catch_time: float
 def give(times: np.ndarray, hand: np.ndarray, pelvis: np.ndarray, pelvis_quat: np.ndarray,
          catch_time: float) -> tuple[float | None, float | None]:
     """(give_m m, give_s s): the catching hand's largest distance, relative to the pelvis frame, from
-    where it was at contact, until it first comes to rest relative to the pelvis (speed below REST_SPEED),
-    and how long after contact that is. ``hand`` (F, 3), ``pelvis`` (F, 3) m, ``pelvis_quat`` (F, 4).
+    where it was at contact, until it first comes to rest relative to the pelvis (``first_stop``), and
+    how long after contact that is. ``hand`` (F, 3), ``pelvis`` (F, 3) m, ``pelvis_quat`` (F, 4).
     (None, None) if it never comes to rest within the take."""
     times = np.asarray(times, float)
     rel = in_frame(pelvis_quat, pelvis, hand)
     c = contact_frame(times, catch_time)
-    rest = first_index(speeds(times, rel) < REST_SPEED, c + 1)
+    rest = first_stop(speeds(times, rel), c + 1)
     if rest is None:
         return None, None
     start = rel[c] + (rel[min(c + 1, len(rel) - 1)] - rel[c]) * _share(times, c, catch_time)
     travel = np.linalg.norm(rel[c + 1:rest + 1] - start, axis=1)
     rest_time = float(times[rest - 1]) if rest - 1 > c else float(catch_time)
     return float(travel.max()) if len(travel) else 0.0, max(rest_time - catch_time, 0.0)
+
+
+def first_stop(speed: np.ndarray, start: int) -> int | None:
+    """The first index >= ``start`` where ``speed`` (F,) m/s has come to rest: below REST_SPEED, or a
+    local minimum below STOP_SHARE of the largest speed since ``start`` (the hand's first stop, after
+    which a person may go on to move the ball elsewhere). None if it never does."""
+    peak = 0.0
+    for i in range(start, len(speed)):
+        peak = max(peak, float(speed[i]))
+        if speed[i] < REST_SPEED:
+            return i
+        if 0 < i < len(speed) - 1 and speed[i] <= speed[i - 1] and speed[i] <= speed[i + 1] \
+                and speed[i] < STOP_SHARE * peak:
+            return i
+    return None
 
 
 def foot_skate(soles: np.ndarray) -> float:

@@ -213,3 +213,15 @@ def test_gaze_stays_within_the_neck_and_turns_at_most_max_speed():
     data.time += 0.008
     x1, z1 = slow.targets(data, np.array([5.0, -5.0, 1.65]))         # 45 degrees aside, one tick later
     assert abs(z1 - z0) == pytest.approx(4.0 * 0.008) and abs(x1 - x0) <= 4.0 * 0.008 + 1e-12
+
+
+def test_the_give_ends_at_the_hands_first_stop_not_where_the_ball_is_carried_after():
+    times, pos, quat, ball = take()
+    contact = 1.0
+    giving = np.clip(times - contact, 0.0, 0.2)                           # 1 m/s for 0.2 s ...
+    pos[:, col("hand.R"), 1] += giving
+    later = np.clip(times - 1.3, 0.0, 0.4) * 0.5                          # ... then drawn 0.2 m further in
+    pos[:, col("hand.R"), 1] += later
+    m = realism.take_measures(times, BODY_NAMES, pos, quat, ball, contact, "R")
+    assert m["give_m"] == pytest.approx(0.2, abs=0.02)
+    assert m["give_s"] == pytest.approx(0.2, abs=1.0 / FPS)

@@ -5,8 +5,9 @@
 Prints one JSON object as the last line of stdout (progress goes to stderr): ``catch_time_diff`` (s),
 ``mpjpe_cm``, ``hand_speed_at_catch`` / ``give_m`` / ``give_s`` / ``hand_height_at_catch`` as
 {"sim", "mocap"}, per-joint mean errors, and with ``--reproduce`` the ``fit_residual_m`` of the fitted
-throw and the reproduced take's ``outcome`` (without a ball track the throw is aimed at the hands'
-catch point and ``fit_residual_m`` is null). Without a take (no ``--take``, no ``--reproduce``) only the
+throw and the reproduced take's ``outcome`` and ``strategy`` (without a ball track the throw is aimed at the
+hands' catch point and ``fit_residual_m`` is null), and ``realism``: the realism measures
+(sim_core/realism.py) of the take and of the person side by side, {"sim": {...}, "mocap": {...}}. Without a take (no ``--take``, no ``--reproduce``) only the
 mocap figures are filled in ("sim" is null).
 
 ``compare_main(argv) -> int`` is the entry for the one command-line front end; ``run_compare(...) -> dict``
@@ -24,8 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...sim_core import mocap_fit
+from ...sim_core import mocap_fit, realism
 from . import bonemap, bvh, metrics
+
+MOCAP_UNMEASURED = ("reaction_time", "gaze_error_deg")   # a clip has no release on its clock, no gaze
 
 
 def log(msg: str) -> None:
@@ -210,6 +213,29 @@ def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, 
     return result, offset
 
 
+def yaw_quats(pos: np.ndarray) -> np.ndarray:
+    """(F, 4) quaternions (w, x, y, z) turning the catcher's rest facing (-Y) to each pose's heading
+    (metrics.heading, from the hips) about Z: the pelvis frame of a clip without joint orientations."""
+    half = 0.5 * (np.array([metrics.heading(p) for p in pos]) + math.pi / 2)
+    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=1)
+
+
+def mocap_realism(mpos: np.ndarray, times: np.ndarray, catch_time: float, ball=None) -> dict:
+    """The realism measures (sim_core/realism.py) of the person in a clip: positions (F, 15, 3) m at
+    ``times`` (F,) s, the catch at ``catch_time`` s, the ball from the track CSV ``ball`` if given (else
+    the hands' midpoint stands in for it). Reaction time and gaze are None: the clip's clock has no
+    release, and a BVH's head joint gives no gaze."""
+    pos = np.asarray(mpos, float)
+    quat = np.repeat(yaw_quats(pos)[:, None], pos.shape[1], axis=1)
+    if ball:
+        track = mocap_fit.read_ball_csv(ball)
+        ball_pos = np.stack([np.interp(times, track.times, track.pos[:, k]) for k in range(3)], axis=1)
+    else:
+        ball_pos = pos[:, list(metrics.HANDS)].mean(axis=1)
+    measures = realism.take_measures(times, metrics.BODY_NAMES, pos, quat, ball_pos, catch_time)
+    return {k: (None if k in MOCAP_UNMEASURED else v) for k, v in measures.items()}
+
+
 def mocap_only(mfig) -> dict:
     """The figures of a comparison without a take: the mocap's, with "sim" null."""
     figures = (("hand_speed_at_catch", mfig.hand_speed), ("peak_hand_speed", mfig.peak_hand_speed),
@@ -248,6 +274,9 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
 
     out["outcome"] = result.outcome
     out["reason"] = result.reason
+    out["strategy"] = result.strategy
+    out["realism"] = {"sim": realism.episode_measures(result),
+                      "mocap": mocap_realism(mpos, times, mevent.time, ball)}
     tpos = take_positions(result)
     try:
         if result.catch_time is None and result.outcome != "caught":
