@@ -228,6 +228,10 @@ def test_reproduce_the_skillmimic_throw(mc, tmp_path):
     assert out["fit_residual_m"] <= 0.02
     assert (tmp_path / "take.npz").exists()
     assert out["outcome"] in ("caught", "missed", "fell", "declined")
+    assert out["strategy"] == "both"                      # a basketball: two hands (rigs/human_ranges.toml)
+    person = out["realism"]["mocap"]                      # the person's realism measures beside the take's
+    assert person["reaction_time"] is None and person["gaze_error_deg"] is None
+    assert 1.0 < person["hand_speed_at_contact"] < 2.5 and 0.1 < person["give_m"] < 0.4
     if out["mpjpe_cm"] is not None:        # the take touched the ball: everything is measured
         assert np.isfinite(out["mpjpe_cm"]) and np.isfinite(out["catch_time_diff"])
         for key in ("hand_speed_at_catch", "give_m"):
