@@ -1,4 +1,5 @@
-"""Real ball tracks: read a ball-track CSV, fit the ballistic flight before the catch, describe the throw.
+"""Real ball tracks: read a ball-track CSV, fit the ballistic flight before the catch (the arc after the
+last bounce), extend a track that starts mid-flight back to its release, describe the throw.
 
 Pure numpy (no bpy, no MuJoCo). The CSV format is the one of the SkillMimic reference clip::
 
@@ -157,14 +158,21 @@ def fit_ballistic(times, pos, *, gravity: float = G, fit_gravity: bool = False) 
     return BallisticFit(fit.t0, fit.p0, fit.v0, g, float(np.sqrt(np.mean(err**2))), float(err.max()), len(t))
 
 
+RELEASE_HEIGHT = 1.2   # m, a thrower's hand at a chest pass (about 0.7 of an adult's height)
+LONGEST_LEAD = 1.0     # s, the most a mid-flight track is extended back to its release
+BOUNCE_HEIGHT = 0.3    # m, a ball lower than this whose height turns from falling to rising has bounced
+
+
 @dataclass(frozen=True)
 class ThrowFit:
     """The real throw recovered from a ball track (Z up, metres, the clip's frame and clock).
 
-    fit: the flight fitted to the free samples before the first contact. release / velocity: (3,) m and
-    m/s at the first fitted sample (time fit.t0). contact_time: s, first labelled contact. contact_point:
-    (3,) m, tracked ball at contact; incoming_velocity: (3,) m/s, fitted velocity at contact.
+    fit: the flight fitted to the free samples before the first contact (after the last bounce, if the
+    ball bounced). release / velocity: (3,) m and m/s at the release, ``lead`` s before the first fitted
+    sample (time fit.t0; lead 0: the release is that sample). contact_time: s, first labelled contact.
+    contact_point: (3,) m, tracked ball at contact; incoming_velocity: (3,) m/s, fitted velocity at contact.
     gravity_check: m/s^2 fitted with free gravity on the same samples (a real flight gives ~9.8).
+    bounce_time: s, when the ball last bounced before the contact (None: it did not).
     """
 
     fit: BallisticFit
@@ -174,6 +182,13 @@ class ThrowFit:
     contact_point: np.ndarray
     incoming_velocity: np.ndarray
     gravity_check: float
+    lead: float = 0.0
+    bounce_time: float | None = None
+
+    @property
+    def release_time(self) -> float:
+        """s on the clip's clock of the release (before the clip's first frame when extended back)."""
+        return self.fit.t0 - self.lead
 
     @property
     def residual_m(self) -> float:
@@ -182,8 +197,8 @@ class ThrowFit:
 
     @property
     def flight_time(self) -> float:
-        """s from the first fitted sample to the contact."""
-        return self.contact_time - self.fit.t0
+        """s from the release to the contact."""
+        return self.contact_time - self.release_time
 
     def to_dict(self) -> dict:
         """JSON-ready summary (rounded)."""
@@ -193,22 +208,55 @@ class ThrowFit:
                 "incoming_speed": round(float(np.linalg.norm(self.incoming_velocity)), 3),
                 "flight_time": round(self.flight_time, 4), "fit_residual_m": round(self.residual_m, 4),
                 "fit_max_m": round(self.fit.max_m, 4), "gravity_check": round(self.gravity_check, 3),
-                "n_samples": self.fit.n}
+                "n_samples": self.fit.n, "lead": round(self.lead, 4), "release_time": round(self.release_time, 4),
+                "bounce_time": None if self.bounce_time is None else round(self.bounce_time, 4)}
 
 
-def fit_throw(track: BallTrack, *, gravity: float = G, skip_last: int = 0) -> ThrowFit:
-    """Fit the flight of ``track`` before its first labelled contact.
+def last_bounce(pos: np.ndarray) -> int | None:
+    """Index of the sample where the ball last bounced in ``pos`` (N, 3) m, Z up: the last local minimum
+    of its height below BOUNCE_HEIGHT (falling before it, rising after), or None."""
+    z = np.asarray(pos, float)[:, 2]
+    for i in range(len(z) - 2, 0, -1):
+        if z[i] < BOUNCE_HEIGHT and z[i] <= z[i - 1] and z[i] < z[i + 1]:
+            return i
+    return None
 
-    Uses every sample before the contact except the last ``skip_last`` (a hand may brush the ball a frame
-    before the label). Raises ValueError if fewer than 4 free samples remain.
+
+def fit_throw(track: BallTrack, *, gravity: float = G, skip_last: int = 0,
+              release_height: float | None = RELEASE_HEIGHT, longest: float = LONGEST_LEAD) -> ThrowFit:
+    """Fit the flight of ``track`` before its first labelled contact, arc by arc: a ball that bounced is
+    fitted from the sample after its last bounce on (the arc that reaches the hands).
+
+    Uses every sample of that arc before the contact except the last ``skip_last`` (a hand may brush the
+    ball a frame before the label). Raises ValueError if fewer than 4 free samples remain. A track that
+    starts mid-flight is extended back along the fitted path to its release (``extend_to_release``: where
+    the path rises through ``release_height`` m, at most ``longest`` s earlier; None: no extension), so a
+    catcher sees the ball as long as the person did.
     """
     k = track.contact_index
     end = k - int(skip_last)
-    if end < 4:
-        raise ValueError(f"ball track {track.source} has only {max(end, 0)} samples before the first contact "
+    bounce = last_bounce(track.pos[:end])
+    start = 0 if bounce is None else bounce + 1
+    if end - start < 4:
+        where = "after its bounce" if bounce is not None else "before the first contact"
+        raise ValueError(f"ball track {track.source} has only {max(end - start, 0)} samples {where} "
                          f"(t = {track.contact_time:.3f} s); at least 4 free-flight samples are needed")
-    t, p = track.times[:end], track.pos[:end]
+    t, p = track.times[start:end], track.pos[start:end]
     fit = fit_ballistic(t, p, gravity=gravity)
     check = fit_ballistic(t, p, fit_gravity=True).gravity
     tc = track.contact_time
-    return ThrowFit(fit, fit.p0.copy(), fit.v0.copy(), tc, track.pos[k].copy(), fit.velocity(tc), check)
+    lead = 0.0 if release_height is None or bounce is not None else extend_to_release(fit, release_height, longest)
+    t_release = fit.t0 - lead
+    return ThrowFit(fit, fit.position(t_release), fit.velocity(t_release), tc, track.pos[k].copy(),
+                    fit.velocity(tc), check, lead, None if bounce is None else float(track.times[bounce]))
+
+
+def extend_to_release(fit: BallisticFit, height: float = RELEASE_HEIGHT, longest: float = LONGEST_LEAD) -> float:
+    """s before ``fit.t0`` at which the fitted path, followed back, comes down to ``height`` m (where it
+    left a thrower's hand), at most ``longest`` s; 0 if it is no higher than that at t0."""
+    z0, vz, g = float(fit.p0[2]), float(fit.v0[2]), fit.gravity
+    if z0 <= height:
+        return 0.0
+    # z(t0 - s) = z0 - vz s - g s^2 / 2 = height, the smallest s > 0
+    s = (-vz + math.sqrt(vz * vz + 2.0 * g * (z0 - height))) / g
+    return float(min(max(s, 0.0), longest))

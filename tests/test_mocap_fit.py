@@ -69,3 +69,46 @@ def test_malformed_csv_says_what_is_wrong(tmp_path, text, words):
 def test_missing_file_is_a_value_error(tmp_path):
     with pytest.raises(ValueError, match="cannot read ball track"):
         read_ball_csv(tmp_path / "nope.csv")
+
+
+def flight_csv(tmp_path, t, pos, contact_from: int) -> Path:
+    """A ball-track CSV of Z-up positions ``pos`` (N, 3) m at ``t`` (N,) s, contact from sample
+    ``contact_from`` on."""
+    rows = [HEADER]
+    for i, (ti, (x, y, z)) in enumerate(zip(t, pos)):
+        rows.append(f"{i},{ti:.5f},{x:.5f},{z:.5f},{-y:.5f},{int(i >= contact_from)}\n")     # Z up -> Y up
+    path = tmp_path / "ball.csv"
+    path.write_text("".join(rows))
+    return path
+
+
+def test_a_track_that_starts_mid_flight_is_extended_back_to_its_release(tmp_path):
+    """Thrown from 1.2 m, tracked from 0.3 s after: the fit goes back along its path to where it rose
+    through the thrower's hand height (mocap_fit.RELEASE_HEIGHT)."""
+    p0, v0 = np.array([0.0, -5.0, 1.2]), np.array([0.0, 6.0, 4.0])
+    t = 0.3 + np.arange(30) / 60.0
+    dt = t[:, None]
+    pos = p0 + v0 * dt + 0.5 * np.array([0.0, 0.0, -9.81]) * dt ** 2
+    fit = fit_throw(read_ball_csv(flight_csv(tmp_path, t, pos, 25)))
+    assert fit.lead == pytest.approx(0.3, abs=1e-3) and fit.release_time == pytest.approx(0.0, abs=1e-3)
+    assert fit.release == pytest.approx(p0, abs=1e-3) and fit.velocity == pytest.approx(v0, abs=1e-3)
+    assert fit.flight_time == pytest.approx(t[25], abs=1e-3)
+    plain = fit_throw(read_ball_csv(flight_csv(tmp_path, t, pos, 25)), release_height=None)
+    assert plain.lead == 0.0 and plain.release == pytest.approx(pos[0], abs=1e-3)
+
+
+def test_a_bounce_pass_is_fitted_on_its_last_arc(tmp_path):
+    """A ball falling to the floor and bouncing up to the hands: the arc after the bounce is the throw."""
+    t = np.arange(45) / 60.0
+    down = np.array([0.0, -3.0, 1.0]) + np.array([0.0, 3.0, -1.0]) * t[:, None] \
+        + 0.5 * np.array([0.0, 0.0, -9.81]) * t[:, None] ** 2
+    hit = int(np.argmax(down[:, 2] < 0.12))                  # the ball (r 0.12) reaches the floor
+    t_hit = t[hit]
+    up_v = np.array([0.0, 3.0, 4.0])
+    up = down[hit] + up_v * (t - t_hit)[:, None] + 0.5 * np.array([0.0, 0.0, -9.81]) * (t - t_hit)[:, None] ** 2
+    pos = np.where((t < t_hit)[:, None], down, up)
+    fit = fit_throw(read_ball_csv(flight_csv(tmp_path, t, pos, 40)))
+    assert fit.bounce_time == pytest.approx(t_hit) and fit.lead == 0.0
+    assert fit.residual_m < 1e-4                             # one arc: a clean fit (the CSV keeps 10 um)
+    assert fit.velocity == pytest.approx(up_v - np.array([0.0, 0.0, 9.81]) * (fit.fit.t0 - t_hit), abs=1e-3)
+    assert fit.release[2] > 0.0                              # released above the floor

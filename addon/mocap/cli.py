@@ -126,9 +126,10 @@ def catcher_frame(pos: np.ndarray, frame: int, facing_frame: int):
 
 
 def reproduce_throw(fit: mocap_fit.ThrowFit, pos: np.ndarray, times: np.ndarray, *, mass: float, radius: float):
-    """The ThrowSpec of the fitted real throw in the catcher frame, for sim_core.episode.simulate: the
-    origin is where the person stood at the first fitted sample, -Y the way they faced at the contact
-    (people turn towards the ball while it flies; the simulated catcher starts facing it)."""
+    """The ThrowSpec of the fitted real throw (from its release, ``fit.release_time``) in the catcher
+    frame, for sim_core.episode.simulate: the origin is where the person stood at the first fitted sample,
+    -Y the way they faced at the contact (people turn towards the ball while it flies; the simulated
+    catcher starts facing it)."""
     from ...sim_core.model import BallSpec
     from ...sim_core.throws import ThrowSpec
     k0 = int(np.argmin(np.abs(times - fit.fit.t0)))
@@ -196,7 +197,11 @@ def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, 
     from ...sim_core.episode import simulate
     if fit is not None:
         throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
-        offset, out["throw_source"] = fit.fit.t0, "fitted to the ball track"
+        offset = fit.release_time
+        out["throw_source"] = "fitted to the ball track" + (
+            f" after its bounce at {fit.bounce_time:.3f} s, released at the bounce" if fit.bounce_time is not None
+            else f", extended back {fit.lead:.3f} s to where it rose through {mocap_fit.RELEASE_HEIGHT:g} m"
+            if fit.lead > 0 else "")
     else:
         scale_aim = rig_height() / metrics.body_height(mpos[0]) if scale_by_height else 1.0
         throw, offset = aimed_throw(mpos, times, mevent, flight_time=flight_time, relative_to=aim,

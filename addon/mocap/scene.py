@@ -324,7 +324,7 @@ def compare_in_scene(context, mocap_obj, take=None, *, scale_by_height: bool = F
     ball_csv = info.get("ball_csv") or None
     mev = mocap_event(mpos, mtimes, ball_csv)
     # with a ball track the take is taken to reproduce its throw: take t = 0 is the fitted release time
-    offset = mocap_fit.fit_throw(mocap_fit.read_ball_csv(ball_csv)).fit.t0 if ball_csv else 0.0
+    offset = mocap_fit.fit_throw(mocap_fit.read_ball_csv(ball_csv)).release_time if ball_csv else 0.0
     cmp = metrics.compare(tpos, ttimes, tev, mpos, mtimes, mev, scale_by_height=scale_by_height,
                           take_time_offset=offset)
     columns = metrics.per_frame_columns(cmp)
