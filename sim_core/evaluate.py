@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 from collections import Counter, defaultdict
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 
@@ -17,8 +18,10 @@ from .throws import TIERS, episode_seed, suite_throw
 
 
 def run_one(args: tuple) -> dict:
-    """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes)."""
+    """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes). Its frames are
+    recorded at realism.MEASURE_FPS at least, for the realism measures (frames change no result)."""
     seed, index, tiers, config, gains = args
+    config = replace(config, fps=max(config.fps, realism.MEASURE_FPS))
     st = suite_throw(seed, index, tiers)
     r = simulate(st.throw, config, seed=episode_seed(seed, index), gains=gains)
     phase_time = Counter()

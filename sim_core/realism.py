@@ -7,7 +7,8 @@ docs/realism.md defines the measures and gives measured figures.
 
 Positions are m in the catcher frame (Z up, the catcher facing -Y at rest), times s since release,
 quaternions (w, x, y, z). Speeds come from finite differences of the frames, so a take recorded at a higher
-frame rate measures finer.
+frame rate measures finer: ``eval`` records at MEASURE_FPS (120 frames/s); for ``catch`` pass ``--fps 120``
+to get the same figures.
 """
 
 from __future__ import annotations
@@ -26,12 +27,14 @@ HUMAN_RANGES = RIGS / "human_ranges.toml"
 MEASURES = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "give_m", "give_s",
             "foot_skate_m", "gaze_error_deg")
 
+MEASURE_FPS = 120.0        # frames/s at which eval records its takes: the hands' last 40 ms before contact
+                           # (planner.Meet) vanish between frames at 30 frames/s
 MOVE_HAND_SPEED = 0.15     # m/s, a hand faster than this (relative to the pelvis) has started to move
 MOVE_PELVIS_SPEED = 0.10   # m/s, a pelvis faster than this has started to move
 REST_SPEED = 0.20          # m/s, a hand slower than this relative to the pelvis has come to rest (give),
 STOP_SHARE = 0.5           # and so has one at a local minimum of its speed below this share of its peak
 FLAT_HEIGHT = 0.01         # m, a foot within this of its height at frame 0 stands on the floor
-FLAT_FRAMES = 3            # frames, the shortest stance that counts for foot skate
+FLAT_SECONDS = 0.1         # s, the shortest stance that counts for foot skate
 SOLE = (0.0, -0.08, -0.07)  # m, the middle of the sole in a foot body's frame (the foot box, catcher.xml)
 FORWARD = (0.0, -1.0, 0.0)  # the head's forward axis in its own frame (the catcher faces -Y at rest)
 
@@ -181,17 +184,18 @@ def first_stop(speed: np.ndarray, start: int) -> int | None:
     return None
 
 
-def foot_skate(soles: np.ndarray) -> float:
-    """m, the largest horizontal slide of a foot while it stands on the floor: over each run of at least
-    FLAT_FRAMES frames with the sole within FLAT_HEIGHT of its height at frame 0, its largest horizontal
-    distance from where the run began. ``soles`` (F, 2, 3) m: the middle of each sole (SOLE)."""
+def foot_skate(times: np.ndarray, soles: np.ndarray) -> float:
+    """m, the largest horizontal slide of a foot while it stands on the floor: over each run of frames at
+    least FLAT_SECONDS long with the sole within FLAT_HEIGHT of its height at frame 0, its largest
+    horizontal distance from where the run began. ``times`` (F,) s; ``soles`` (F, 2, 3) m: the middle of
+    each sole (SOLE)."""
     worst = 0.0
-    soles = np.asarray(soles, float)
+    times, soles = np.asarray(times, float), np.asarray(soles, float)
     for k in range(soles.shape[1]):
         track = soles[:, k]
         flat = np.abs(track[:, 2] - track[0, 2]) <= FLAT_HEIGHT
         for a, b in _runs(flat):
-            if b - a >= FLAT_FRAMES:
+            if times[b - 1] - times[a] >= FLAT_SECONDS - 1e-9:
                 slide = np.linalg.norm(track[a:b, :2] - track[a, :2], axis=1).max()
                 worst = max(worst, float(slide))
     return worst
@@ -226,7 +230,7 @@ def take_measures(times: np.ndarray, body_names, body_pos: np.ndarray, body_quat
     out = dict.fromkeys(MEASURES)
     out["reaction_time"] = reaction_time(times, hands, part["pelvis"], quat["pelvis"])
     soles = [part[f] + rotate(quat[f], SOLE) for f in ("foot.L", "foot.R")]
-    out["foot_skate_m"] = foot_skate(np.stack(soles, axis=1))
+    out["foot_skate_m"] = foot_skate(times, np.stack(soles, axis=1))
     if catch_time is None or len(times) < 2:
         return _rounded(out)
     c = contact_frame(times, catch_time)

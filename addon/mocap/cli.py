@@ -55,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ball-mass", type=float, default=0.6, help="kg of the reproduced ball (basketball 0.6)")
     p.add_argument("--ball-radius", type=float, default=0.12, help="m of the reproduced ball (basketball 0.12)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fps", type=float, default=30.0,
+                   help="frames/s of the reproduced take (120 measures its hand speeds as eval does)")
     p.add_argument("--save-take", help="write the reproduced take (.npz) here")
     p.add_argument("--csv", help="write the per-frame metrics (one row per take frame) to this CSV file")
     p.add_argument("--json", action="store_true", help="print the JSON object (always printed as the last line)")
@@ -190,7 +192,8 @@ def mocap_catch(out: dict, mpos: np.ndarray, times: np.ndarray, ball):
 
 
 def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, *, flight_time: float,
-                   aim: str, scale_by_height: bool, ball_mass: float, ball_radius: float, seed: int, save_take):
+                   aim: str, scale_by_height: bool, ball_mass: float, ball_radius: float, seed: int, save_take,
+                   fps: float = 30.0):
     """(EpisodeResult, take time offset s): a simulated catch of the clip's throw (fitted to the ball track,
     else aimed at the detected catch point); the throw and where it came from are added to ``out``."""
     from ...sim_core.config import CatchConfig
@@ -212,7 +215,7 @@ def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, 
     out["throw"] = throw.to_dict()
     log(f"compare: simulating the throw (release {np.round(throw.release, 2)}, "
         f"velocity {np.round(throw.velocity, 2)} m/s)")
-    result = simulate(throw, CatchConfig(), seed=seed)
+    result = simulate(throw, CatchConfig(fps=fps), seed=seed)
     if save_take:
         result.save(save_take)
     return result, offset
@@ -251,7 +254,7 @@ def mocap_only(mfig) -> dict:
 
 def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
                 scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None,
-                csv=None, flight_time=1.0, aim="catch") -> dict:
+                csv=None, flight_time=1.0, aim="catch", fps=30.0) -> dict:
     """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
     that says what is wrong (bad files, a clip too short for a catch, --take with --reproduce, ...)."""
     if reproduce and take:
@@ -272,7 +275,7 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
     elif reproduce:
         result, offset = reproduce_take(out, fit, mpos, times, mevent, flight_time=flight_time, aim=aim,
                                         scale_by_height=scale_by_height, ball_mass=ball_mass,
-                                        ball_radius=ball_radius, seed=seed, save_take=save_take)
+                                        ball_radius=ball_radius, seed=seed, save_take=save_take, fps=fps)
     if result is None:
         out.update(mocap_only(mfig))
         return out
@@ -307,7 +310,7 @@ def options(argv) -> dict:
     a = build_parser().parse_args(argv)
     return dict(mocap=a.mocap, ball=a.ball, take=a.take, reproduce=a.reproduce, units=a.units, map_spec=a.map,
                 scale_by_height=a.scale_by_height, ball_mass=a.ball_mass, ball_radius=a.ball_radius,
-                seed=a.seed, save_take=a.save_take, csv=a.csv, flight_time=a.flight_time, aim=a.aim)
+                seed=a.seed, save_take=a.save_take, csv=a.csv, flight_time=a.flight_time, aim=a.aim, fps=a.fps)
 
 
 def compare_main(argv=None) -> int:

@@ -3,7 +3,7 @@
     .venv/bin/python tools/figures/realism.py [--seed 93011] [--n 45]
 
 - docs/img/realism_hand_speed.png: the catching hand's speed against time before contact, for the caught
-  throws of the first ``--n`` standard-suite throws of ``--seed`` (60 fps takes) and for the people of the
+  throws of the first ``--n`` standard-suite throws of ``--seed`` (takes at realism.MEASURE_FPS) and for the people of the
   SkillMimic clips in tests/data/mocap, with the human bands of rigs/human_ranges.toml (the peak's lead
   and the speed at contact).
 - docs/img/realism_gaze_strip.png: one suite catch (``--strip``) seen from the side, five moments from
@@ -38,15 +38,16 @@ SEGMENTS = (("pelvis", "torso"), ("torso", "head"), ("torso", "upper_arm.L"), ("
 
 
 def sim_curves(seed: int, n: int):
-    """[(t - contact (F,) s, speed (F,) m/s)] of the catching hand of the caught throws, 60 fps takes."""
+    """[(t - contact (F,) s, speed (F,) m/s)] of the catching hand of the caught throws, takes recorded
+    at realism.MEASURE_FPS."""
     from sim_core.config import CatchConfig
     from sim_core.episode import simulate
-    from sim_core.realism import speeds
+    from sim_core.realism import MEASURE_FPS, speeds
     from sim_core.throws import TIERS, episode_seed, suite_throw
     curves = []
     for i in range(n):
         st = suite_throw(seed, i, TIERS)
-        r = simulate(st.throw, CatchConfig(fps=60.0), seed=episode_seed(seed, i))
+        r = simulate(st.throw, CatchConfig(fps=MEASURE_FPS), seed=episode_seed(seed, i))
         if r.outcome != "caught":
             continue
         hand = r.body_pos[:, list(r.body_names).index(f"hand.{r.diagnostics['catch_hand']}")]
@@ -109,7 +110,7 @@ def gaze_strip(path: Path, seed: int, index: int) -> dict:
     from sim_core.realism import EYES, episode_measures, rotate
     from sim_core.throws import TIERS, episode_seed, suite_throw
     st = suite_throw(seed, index, TIERS)
-    r = simulate(st.throw, CatchConfig(fps=60.0), seed=episode_seed(seed, index))
+    r = simulate(st.throw, CatchConfig(fps=120.0), seed=episode_seed(seed, index))
     if r.catch_time is None:
         raise SystemExit(f"suite throw {index} of seed {seed} is not caught ({r.outcome}); pick another --strip")
     names = list(r.body_names)
