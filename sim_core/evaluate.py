@@ -19,7 +19,9 @@ from .throws import TIERS, episode_seed, suite_throw
 
 def run_one(args: tuple) -> dict:
     """Simulate suite throw ``index`` of ``seed`` (a picklable job for worker processes). Its frames are
-    recorded at realism.MEASURE_FPS at least, for the realism measures (frames change no result)."""
+    recorded at realism.MEASURE_FPS at least, for the realism measures (the frame rate changes no
+    outcome; it splits the stepping differently, so hand_travel, sampled at single steps, may differ in
+    its fourth decimal)."""
     seed, index, tiers, config, gains = args
     config = replace(config, fps=max(config.fps, realism.MEASURE_FPS))
     st = suite_throw(seed, index, tiers)
