@@ -56,6 +56,7 @@ class Episode:
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
+        self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -180,16 +181,34 @@ class Episode:
         self.aim_hands(t, command)
 
     def aim_hands(self, t: float, command: Command) -> None:
-        """The hands' targets of the present phase before contact (``planner.hand_goal``), moved along
-        the ball's path during a meet."""
+        """The hands' targets of the present phase before contact (``planner.hand_goal``; a standing catch
+        moves them on a minimum-jerk path instead, ``transport``), moved along the ball's path during a
+        meet."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
+            if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
+                goal, move = self.transport(t, s, com)         # a standing catch: just in time
+                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
+                continue
             goal = hand_goal(self.phase, s, self.plan, com)
             command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
+
+    def transport(self, t: float, side: str, com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a
+        minimum-jerk path from the ready pose to the interception target over ``[transport] time`` s,
+        ending ``[transport] end`` s before the planned interception time (gains.toml), so the hand is
+        fastest about 0.4 s before the ball arrives and gets there just in time, as people's does."""
+        ready = hand_goal("ready", side, self.plan, com)
+        final = hand_goal("adapting", side, self.plan, com)
+        span, end = self.transport_times
+        tau = min(max((t - (self.plan.interception_time - end - span)) / span, 0.0), 1.0)
+        s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
+        ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
+        return ready + s * (final - ready), ds * (final - ready)
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""

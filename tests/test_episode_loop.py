@@ -139,3 +139,24 @@ def test_a_basketball_is_never_caught_one_handed():
     one_handed = next(t for t in throws if choose_strategy(t) != "both")
     r = simulate(ThrowSpec(one_handed.release, one_handed.velocity, basketball), seed=1)
     assert r.strategy == "both" and r.outcome in ("caught", "missed", "declined")
+
+
+def test_a_standing_catch_moves_its_hands_just_in_time():
+    """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
+    path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
+    both ends (Episode.transport)."""
+    from sim_core.planner import hand_goal
+    ep = Episode(THROW, CatchConfig(), seed=0)
+    assert ep.plan.step is None and ep.plan.walk_to is None and not ep.plan.declined
+    span, end = ep.transport_times
+    t_end = ep.plan.interception_time - end
+    com = ep.data.subtree_com[ep.layout.pelvis]
+    side = ep.sides[0]
+    ready, final = hand_goal("ready", side, ep.plan, com), hand_goal("adapting", side, ep.plan, com)
+    start, v0 = ep.transport(t_end - span, side, com)
+    done, v1 = ep.transport(t_end + 0.01, side, com)
+    mid, vmid = ep.transport(t_end - span / 2, side, com)
+    assert start == pytest.approx(ready) and done == pytest.approx(final)
+    assert mid == pytest.approx(0.5 * (ready + final))
+    assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
+    assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate
