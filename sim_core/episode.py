@@ -29,8 +29,8 @@ from .skills import load_gains
 from .throws import ThrowSpec
 
 # The version of the episode and controller code (this file and sim_core's planner, skills, balance,
-# stepping, reaching, feet, locomotion, controllers, grasp, reward and simulation modules): whoever changes
-# how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
+# stepping, reaching, feet, locomotion, controllers, gaze, grasp, reward and simulation modules, and
+# rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
 # (make policy) and commits both; a change that keeps every result bit for bit keeps it. The policy's
 # fingerprint holds it.
 EPISODE_VERSION = 2
