@@ -17,6 +17,7 @@ import numpy as np
 
 from . import __version__
 from .config import CatchConfig
+from .gaze import Watch
 from .grasp import HOLD_WITHIN, Grasp
 from .model import BODY_NAMES, rest_frames
 from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, replan, sides_of
@@ -30,9 +31,9 @@ from .throws import ThrowSpec
 
 # The version of the episode and controller code (this file and sim_core's planner, skills, balance,
 # stepping, reaching, feet, locomotion, controllers, gaze, grasp, reward and simulation modules, and
-# rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
-# (make policy) and commits both; a change that keeps every result bit for bit keeps it. The policy's
-# fingerprint holds it.
+# rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
+# here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
+# result bit for bit keeps it. The policy's fingerprint holds it.
 EPISODE_VERSION = 2
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
@@ -77,10 +78,10 @@ class Episode:
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
-        self.caught_at = None             # (3,) m where the ball was at the first tick after contact (look_at)
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
+        self.watch = Watch(throw.release, self.reaction, L)      # what the head looks at (gaze.Watch)
 
     @property
     def contact_time(self) -> float | None:
@@ -133,7 +134,7 @@ class Episode:
 
     def control(self, t: float) -> None:
         """One controller tick: the phase decisions and the body's Command, then the simulation's tick."""
-        command = Command(look_at=self.look_at(t))
+        command = Command(look_at=self.watch.point(self.data, t, self.contact_time))
         if t >= self.reaction:
             self.move_body(t, command)
             if self.sides and self.grasp.give is None:
@@ -141,18 +142,6 @@ class Episode:
             elif self.sides:
                 self.follow_give(t, command)
         self.sim.tick(command)
-
-    def look_at(self, t: float) -> tuple:
-        """(point (3,) m, velocity (3,) m/s or None) the head turns toward (gaze.Gaze): the thrower's hand
-        (the release point) until the reaction, then the ball, and from contact on the point of the catch."""
-        if t < self.reaction:
-            return self.throw.release, None
-        if self.contact_time is None:
-            d, L = self.data, self.layout
-            return d.qpos[L.ball_qpos:L.ball_qpos + 3], d.qvel[L.ball_dof:L.ball_dof + 3]
-        if self.caught_at is None:
-            self.caught_at = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3].copy()
-        return self.caught_at, None
 
     def move_body(self, t: float, command: Command) -> None:
         """The plan's lunge step or walk to the standing point, into ``command``."""
@@ -181,9 +170,8 @@ class Episode:
         self.aim_hands(t, command)
 
     def aim_hands(self, t: float, command: Command) -> None:
-        """The hands' targets of the present phase before contact (``planner.hand_goal``; a standing catch
-        moves them on a minimum-jerk path instead, ``transport``), moved along the ball's path during a
-        meet."""
+        """The hands' targets of the present phase before contact (``planner.hand_goal``; ``transport`` for
+        a standing catch), moved along the ball's path during a meet."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
@@ -191,24 +179,11 @@ class Episode:
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
             if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
-                goal, move = self.transport(t, s, com)         # a standing catch: just in time
+                goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
                 command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
                 continue
             goal = hand_goal(self.phase, s, self.plan, com)
             command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
-
-    def transport(self, t: float, side: str, com: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a
-        minimum-jerk path from the ready pose to the interception target over ``[transport] time`` s,
-        ending ``[transport] end`` s before the planned interception time (gains.toml), so the hand is
-        fastest about 0.4 s before the ball arrives and gets there just in time, as people's does."""
-        ready = hand_goal("ready", side, self.plan, com)
-        final = hand_goal("adapting", side, self.plan, com)
-        span, end = self.transport_times
-        tau = min(max((t - (self.plan.interception_time - end - span)) / span, 0.0), 1.0)
-        s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
-        ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
-        return ready + s * (final - ready), ds * (final - ready)
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
@@ -361,6 +336,21 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     if ep.sim.diverged_at is not None:
         diagnostics["diverged"] = True
     return diagnostics
+
+
+def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
+    path from the ready pose to the interception target of ``plan_`` over ``span`` s (gains.toml
+    [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
+    is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
+    (3,) m: the COM now (``planner.hand_goal``)."""
+    ready = hand_goal("ready", side, plan_, com)
+    final = hand_goal("adapting", side, plan_, com)
+    tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
+    s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
+    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
+    return ready + s * (final - ready), ds * (final - ready)
 
 
 def phase_gains(gains: dict) -> dict:

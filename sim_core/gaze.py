@@ -1,6 +1,7 @@
 """Gaze: the neck turns the head toward the ball, as people track a ball from the release to the hands.
 
-``Gaze.targets(data, look_at)`` gives the neck's two hinge angles (neck_x, neck_z) rad that point the
+``Watch.point`` says what a catcher looks at when (the thrower's hand, the ball from the visual reaction
+on, the catch point from contact on); ``Gaze.targets(data, look_at)`` gives the neck's two hinge angles (neck_x, neck_z) rad that point the
 head's forward axis (its -Y: the catcher faces -Y at rest) from the eyes at a point, within the joints'
 ranges (rigs/catcher/joints.toml); ``skills.WholeBody`` makes them the neck's PD targets, so the head
 turns by the neck's joint torques only. The neck's servo lags its target by about kd / kp s (gains.toml
@@ -64,6 +65,29 @@ class Gaze:
         x, z = _clip(x, (x0 - turn, x0 + turn)), _clip(z, (z0 - turn, z0 + turn))
         self.last = (t, x, z)
         return x, z
+
+
+class Watch:
+    """What the head of a catcher looks at over one catch (``point``): the thrower's hand (the release
+    point ``release`` (3,) m) until the visual ``reaction`` s, then the ball, and from contact on the point
+    where the ball was at the first tick after it. ``layout``: the model's Layout (the ball's qpos)."""
+
+    def __init__(self, release, reaction: float, layout: Layout):
+        self.release, self.reaction = np.asarray(release, float), reaction
+        self.qpos, self.dof = layout.ball_qpos, layout.ball_dof
+        self.caught_at = None                                      # (3,) m, from contact on
+
+    def point(self, data: mujoco.MjData, t: float, contact_time: float | None) -> tuple:
+        """(point (3,) m, velocity (3,) m/s or None) to look at at ``t`` s, for ``Gaze.targets``;
+        ``contact_time`` s of the catch's first contact or None."""
+        if t < self.reaction:
+            return self.release, None
+        a = self.qpos
+        if contact_time is None:
+            return data.qpos[a:a + 3], data.qvel[self.dof:self.dof + 3]
+        if self.caught_at is None:
+            self.caught_at = data.qpos[a:a + 3].copy()
+        return self.caught_at, None
 
 
 def _clip(value: float, bounds: tuple[float, float]) -> float:

@@ -144,7 +144,8 @@ def test_a_basketball_is_never_caught_one_handed():
 def test_a_standing_catch_moves_its_hands_just_in_time():
     """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
     path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
-    both ends (Episode.transport)."""
+    both ends (episode.transport)."""
+    from sim_core.episode import transport as move
     from sim_core.planner import hand_goal
     ep = Episode(THROW, CatchConfig(), seed=0)
     assert ep.plan.step is None and ep.plan.walk_to is None and not ep.plan.declined
@@ -153,9 +154,9 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     com = ep.data.subtree_com[ep.layout.pelvis]
     side = ep.sides[0]
     ready, final = hand_goal("ready", side, ep.plan, com), hand_goal("adapting", side, ep.plan, com)
-    start, v0 = ep.transport(t_end - span, side, com)
-    done, v1 = ep.transport(t_end + 0.01, side, com)
-    mid, vmid = ep.transport(t_end - span / 2, side, com)
+    start, v0 = move(t_end - span, side, ep.plan, com, span, end)
+    done, v1 = move(t_end + 0.01, side, ep.plan, com, span, end)
+    mid, vmid = move(t_end - span / 2, side, ep.plan, com, span, end)
     assert start == pytest.approx(ready) and done == pytest.approx(final)
     assert mid == pytest.approx(0.5 * (ready + final))
     assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)

@@ -5,10 +5,10 @@
 Prints one JSON object as the last line of stdout (progress goes to stderr): ``catch_time_diff`` (s),
 ``mpjpe_cm``, ``hand_speed_at_catch`` / ``give_m`` / ``give_s`` / ``hand_height_at_catch`` as
 {"sim", "mocap"}, per-joint mean errors, and with ``--reproduce`` the ``fit_residual_m`` of the fitted
-throw and the reproduced take's ``outcome`` and ``strategy`` (without a ball track the throw is aimed at the
-hands' catch point and ``fit_residual_m`` is null), and ``realism``: the realism measures
-(sim_core/realism.py) of the take and of the person side by side, {"sim": {...}, "mocap": {...}}. Without a take (no ``--take``, no ``--reproduce``) only the
-mocap figures are filled in ("sim" is null).
+throw and the reproduced take's ``outcome`` and ``strategy`` (without a ball track the throw is aimed at
+the hands' catch point and ``fit_residual_m`` is null), and ``realism``: the realism measures
+(sim_core/realism.py) of the take and of the person side by side, {"sim": {...}, "mocap": {...}}.
+Without a take (no ``--take``, no ``--reproduce``) only the mocap figures are filled in ("sim" is null).
 
 ``compare_main(argv) -> int`` is the entry for the one command-line front end; ``run_compare(...) -> dict``
 is the same without argument parsing. Neither needs the Blender scene: the BVH is read by ``bvh.py``

@@ -3,8 +3,8 @@
     .venv/bin/python tools/figures/realism.py [--seed 93011] [--n 45]
 
 - docs/img/realism_hand_speed.png: the catching hand's speed against time before contact, for the caught
-  throws of the first ``--n`` standard-suite throws of ``--seed`` (takes at realism.MEASURE_FPS) and for the people of the
-  SkillMimic clips in tests/data/mocap, with the human bands of rigs/human_ranges.toml (the peak's lead
+  throws of the first ``--n`` standard-suite throws of ``--seed`` (takes at realism.MEASURE_FPS) and for
+  the people of the SkillMimic clips in tests/data/mocap, with the human bands of rigs/human_ranges.toml (the peak's lead
   and the speed at contact).
 - docs/img/realism_gaze_strip.png: one suite catch (``--strip``) seen from the side, five moments from
   the release to contact: the body's segments, the head's forward axis (its -Y) and the line of sight.
