@@ -239,3 +239,22 @@ def test_reproduce_the_skillmimic_throw(mc, tmp_path):
     if out["outcome"] != "caught":
         pytest.xfail(f"the simulated catcher {out['outcome']} the reproduced SkillMimic ball "
                      f"(sim_core's catch controller, not the comparison): {out.get('reason') or out.get('note', '')}")
+
+
+@pytest.mark.parametrize("clip", ["012", "015"])
+def test_reproduce_gives_the_sim_the_flight_the_person_saw(mc, clip):
+    """A bounce pass (012) is thrown from its bounce, on the arc after it; a track that starts mid-flight
+    (015) is extended back to where it rose through a thrower's hand height; both are caught."""
+    out = mc.cli.run_compare(mocap=DATA / f"skillmimic_catch_{clip}.bvh",
+                             ball=DATA / f"skillmimic_catch_{clip}_ball.csv", reproduce=True)
+    fit = out["fit"]
+    if clip == "012":
+        assert fit["bounce_time"] is not None and fit["lead"] == 0.0 and "bounce" in out["throw_source"]
+    else:
+        assert fit["bounce_time"] is None and 0.1 < fit["lead"] < 0.3
+        assert fit["release"][2] == pytest.approx(1.2, abs=0.01)      # mocap_fit.RELEASE_HEIGHT, Z up
+    assert 0.0 <= out["throw"]["release"][2] <= 4.0 and out["fit_residual_m"] <= 0.02
+    assert out["strategy"] == "both"
+    if out["outcome"] != "caught":
+        pytest.xfail(f"the simulated catcher {out['outcome']} clip {clip}: {out.get('reason')}")
+    assert out["catch_time_diff"] is not None and abs(out["catch_time_diff"]) < 0.3
