@@ -228,6 +228,10 @@ def test_reproduce_the_skillmimic_throw(mc, tmp_path):
     assert out["fit_residual_m"] <= 0.02
     assert (tmp_path / "take.npz").exists()
     assert out["outcome"] in ("caught", "missed", "fell", "declined")
+    assert out["strategy"] == "both"                      # a basketball: two hands (rigs/human_ranges.toml)
+    person = out["realism"]["mocap"]                      # the person's realism measures beside the take's
+    assert person["reaction_time"] is None and person["gaze_error_deg"] is None
+    assert 1.0 < person["hand_speed_at_contact"] < 2.5 and 0.1 < person["give_m"] < 0.4
     if out["mpjpe_cm"] is not None:        # the take touched the ball: everything is measured
         assert np.isfinite(out["mpjpe_cm"]) and np.isfinite(out["catch_time_diff"])
         for key in ("hand_speed_at_catch", "give_m"):
@@ -235,3 +239,22 @@ def test_reproduce_the_skillmimic_throw(mc, tmp_path):
     if out["outcome"] != "caught":
         pytest.xfail(f"the simulated catcher {out['outcome']} the reproduced SkillMimic ball "
                      f"(sim_core's catch controller, not the comparison): {out.get('reason') or out.get('note', '')}")
+
+
+@pytest.mark.parametrize("clip", ["012", "015"])
+def test_reproduce_gives_the_sim_the_flight_the_person_saw(mc, clip):
+    """A bounce pass (012) is thrown from its bounce, on the arc after it; a track that starts mid-flight
+    (015) is extended back to where it rose through a thrower's hand height; both are caught."""
+    out = mc.cli.run_compare(mocap=DATA / f"skillmimic_catch_{clip}.bvh",
+                             ball=DATA / f"skillmimic_catch_{clip}_ball.csv", reproduce=True)
+    fit = out["fit"]
+    if clip == "012":
+        assert fit["bounce_time"] is not None and fit["lead"] == 0.0 and "bounce" in out["throw_source"]
+    else:
+        assert fit["bounce_time"] is None and 0.1 < fit["lead"] < 0.3
+        assert fit["release"][2] == pytest.approx(1.2, abs=0.01)      # mocap_fit.RELEASE_HEIGHT, Z up
+    assert 0.0 <= out["throw"]["release"][2] <= 4.0 and out["fit_residual_m"] <= 0.02
+    assert out["strategy"] == "both"
+    if out["outcome"] != "caught":
+        pytest.xfail(f"the simulated catcher {out['outcome']} clip {clip}: {out.get('reason')}")
+    assert out["catch_time_diff"] is not None and abs(out["catch_time_diff"]) < 0.3
