@@ -26,6 +26,7 @@ import bpy
 import numpy as np
 
 from ..sim_core.model import BODY_NAMES
+from ..sim_core.realism import episode_measures
 from ..sim_core.result import PHASES
 from .scene_setup import fill_mesh, material
 
@@ -205,6 +206,7 @@ def result_info(result, plan: TakePlan) -> dict:
         "policy": result.policy,
         "version": addon_version(),
         "sim_version": result.version,
+        "realism": episode_measures(result),          # sim_core/realism.py, from the take's frames
     }
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from mathutils import Matrix
 
 from ...sim_core import mocap_fit
+from .cli import mocap_realism
 from ..keys import RESULT_PROPERTY, TAKE_PROPERTY, action_fcurves, object_fcurves, set_keys, write_action
 from ..scene_setup import fill_mesh, material
 from . import bonemap, bvh, metrics
@@ -332,5 +333,7 @@ def compare_in_scene(context, mocap_obj, take=None, *, scale_by_height: bool = F
                                           if k not in ("frame", "time_s")})
     summary = cmp.summary()
     summary.update({"take": take.name, "mocap": mocap_obj.name, "first_frame": int(first)})
+    summary["realism"] = {"sim": take_info(take).get("realism"),                 # measured when it was baked
+                          "mocap": mocap_realism(mpos, mtimes, mev.time, ball_csv)}
     mocap_obj[COMPARE_PROPERTY] = json.dumps(summary)
     return cmp, frames

@@ -301,6 +301,12 @@ class CATCH_MOTION_PT_mocap(bpy.types.Panel):
                                      ("give_m", "Give", "m"), ("give_s", "Give time", "s")):
                 v = d.get(key) or {}
                 box.label(text=f"{label}: sim {v.get('sim')} / mocap {v.get('mocap')} {unit}")
+            realism = d.get("realism") or {}
+            sim, person = realism.get("sim") or {}, realism.get("mocap") or {}
+            for key, label, unit in (("peak_hand_speed_lead", "Peak hand speed before contact", "s"),
+                                     ("hand_speed_at_contact", "Hand speed at contact", "m/s"),
+                                     ("gaze_error_deg", "Gaze off the ball", "deg")):
+                box.label(text=f"{label}: sim {sim.get(key)} / mocap {person.get(key)} {unit}")
             box.label(text="Per-frame curves: cm_* properties of the mocap (Graph Editor)")
 
 

@@ -145,6 +145,10 @@ def test_take_and_mocap_compare_with_keys_panel_and_csv(ctx, mocap_ui, bpy_sessi
     assert np.isfinite(d["catch_time_diff"]) and abs(d["catch_time_diff"]) < 0.3
     for k in ("hand_speed_at_catch", "give_m"):
         assert np.isfinite(d[k]["sim"]) and np.isfinite(d[k]["mocap"])
+    # the realism measures of take (stored when it was baked) and person, side by side
+    sim, person = d["realism"]["sim"], d["realism"]["mocap"]
+    assert sim["hand_speed_at_contact"] is not None and np.isfinite(person["hand_speed_at_contact"])
+    assert sim["gaze_error_deg"] < 15.0 and person["gaze_error_deg"] is None
     # beside: the alignment measures through the offset (the same numbers as the command line)
     cli = importlib.import_module(PKG + ".cli")
     path = reproduced.save(tmp_path / "take.npz")
