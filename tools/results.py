@@ -274,6 +274,29 @@ def catching(recs: dict) -> str:
     ])
 
 
+REALISM = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "give_m", "give_s", "foot_skate_m",
+           "gaze_error_deg")
+
+
+def realism_section(recs: dict) -> str:
+    """The suite's catches measured against people (eval's ``realism``): median and share in range."""
+    es = evals(recs)
+    rows = [["measure (median / share of catches in the human range)", *map(str, EVAL_SEEDS)]]
+    def cell(r: dict) -> str:
+        median = "n/a" if r["median"] is None else f"{r['median']:.3g}"
+        return f"{median} / {pct(r['share_in_human_range'])}"
+
+    rows += [[f"`{m}`", *(cell(e["realism"][m]) for e in es)] for m in REALISM]
+    rows.append(["every measure in range (`overall`)", *(pct(e["realism"]["overall"]) for e in es)])
+    return "\n\n".join([
+        "## Catching like a person",
+        "The catches of the suite runs above, measured against people (`realism` in the same eval JSON; the "
+        "measures and the human ranges with their sources are in [realism](realism.md) and "
+        "`rigs/human_ranges.toml`).",
+        table(rows),
+    ])
+
+
 def reward_difference(recs: dict) -> str:
     """The trained-minus-fixed thesis reward per throw, paired over the same throws ('+869 +- 146')."""
     d = recs["policy_table"]["json"]["reward_difference"]
@@ -417,7 +440,7 @@ def provenance(recs: dict) -> str:
     return "\n\n".join(["## The commands", table(rows)])
 
 
-SECTIONS = (catching, policy_section, standing_walking, sidestep, sweep_section, speed, honesty, provenance)
+SECTIONS = (catching, realism_section, policy_section, standing_walking, sidestep, sweep_section, speed, honesty, provenance)
 
 
 # ---- the README's table and the documents --------------------------------------------------------
