@@ -17,6 +17,7 @@ import numpy as np
 
 from . import __version__
 from .config import CatchConfig
+from .gaze import Watch
 from .grasp import HOLD_WITHIN, Grasp
 from .model import BODY_NAMES, rest_frames
 from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, replan, sides_of
@@ -30,11 +31,11 @@ from .skills import load_gains
 from .throws import ThrowSpec
 
 # The version of the episode and controller code (this file and sim_core's planner, skills, balance,
-# stepping, reaching, feet, locomotion, controllers, grasp, reward and simulation modules): whoever changes
-# how the body moves or how a catch is decided adds 1 here, retrains the bundled timing policy
-# (make policy) and commits both; a change that keeps every result bit for bit keeps it. The policy's
-# fingerprint holds it.
-EPISODE_VERSION = 1
+# stepping, reaching, feet, locomotion, controllers, gaze, grasp, reward and simulation modules, and
+# rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
+# here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
+# result bit for bit keeps it. The policy's fingerprint holds it.
+EPISODE_VERSION = 2
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -57,6 +58,7 @@ class Episode:
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
+        self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -80,6 +82,7 @@ class Episode:
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
+        self.watch = Watch(throw.release, self.reaction, L)      # what the head looks at (gaze.Watch)
 
     @property
     def contact_time(self) -> float | None:
@@ -132,7 +135,7 @@ class Episode:
 
     def control(self, t: float) -> None:
         """One controller tick: the phase decisions and the body's Command, then the simulation's tick."""
-        command = Command()
+        command = Command(look_at=self.watch.point(self.data, t, self.contact_time))
         if t >= self.reaction:
             self.move_body(t, command)
             if self.sides and self.grasp.give is None:
@@ -170,14 +173,18 @@ class Episode:
         self.aim_hands(t, command)
 
     def aim_hands(self, t: float, command: Command) -> None:
-        """The hands' targets of the present phase before contact (``planner.hand_goal``), moved along
-        the ball's path during a meet."""
+        """The hands' targets of the present phase before contact (``planner.hand_goal``; ``transport`` for
+        a standing catch), moved along the ball's path during a meet."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
+            if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
+                goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
+                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
+                continue
             goal = hand_goal(self.phase, s, self.plan, com)
             command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
 
@@ -318,6 +325,7 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
         "peak_give_force": round(grasp.peak_give_force, 3),
         "f_max": f_max,
         "hand_travel": round(grasp.hand_travel, 4),
+        "catch_hand": next(iter(grasp.grasped), None),
         "stopping_distance": None if give is None else round(give, 4),
         "peak_within_bound": grasp.peak_hand_force <= PEAK_BOUND * f_max if caught else None,
         "travel_within_bound": abs(grasp.hand_travel / give - 1.0) <= TRAVEL_BOUND if caught and give else None,
@@ -331,6 +339,21 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     if ep.sim.diverged_at is not None:
         diagnostics["diverged"] = True
     return diagnostics
+
+
+def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
+    path from the ready pose to the interception target of ``plan_`` over ``span`` s (gains.toml
+    [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
+    is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
+    (3,) m: the COM now (``planner.hand_goal``)."""
+    ready = hand_goal("ready", side, plan_, com)
+    final = hand_goal("adapting", side, plan_, com)
+    tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
+    s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
+    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
+    return ready + s * (final - ready), ds * (final - ready)
 
 
 def phase_gains(gains: dict) -> dict:

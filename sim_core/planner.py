@@ -28,6 +28,7 @@ import numpy as np
 from .body import STANDING_COM, body_facts_of, catcher_body  # noqa: F401 (STANDING_COM: the add-on's preview)
 from .bodyspec import BodySpec, scaled_gains
 from .config import CatchConfig
+from .grasp import one_hand_holds
 from .result import PHASES
 from .skills import load_gains
 from .throws import ThrowSpec
@@ -142,9 +143,12 @@ class Plan:
 
 
 def choose_strategy(throw: ThrowSpec, forced: str = "auto", midline: float = MIDLINE) -> str:
-    """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3)."""
+    """Which hand(s) to use, from where the ball passes the catcher's frontal plane (thesis Fig. 4.3);
+    both for a ball too large or heavy for one hand."""
     if forced != "auto":
         return {"left": "left", "right": "right", "both": "both"}[forced]
+    if not one_hand_holds(throw.ball):
+        return "both"                       # too large or heavy for one hand (grasp.one_hand_holds)
     t = throw.time_at_plane(0.0)
     x = float(throw.position(t if math.isfinite(t) else 1.0)[0])
     if abs(x) < midline:
@@ -196,7 +200,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
     point = path[i]
     step = walk_to = None
     if kind == "lunge":
-        side = sides_of(strategy)[0]
+        side = "L" if lateral[0] > 0 else "R"          # the foot on the ball's side steps out
         x, y = geo.lunge_foot
         foot = np.array([x if side == "L" else -x, y])
         step = (side, foot + LUNGE_FOOT_RATIO * shift[:2])
@@ -252,7 +256,7 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     """The ways the body may move to reach a ball, in the order they are tried: (kind "stand" | "lunge" |
     "walk", body shift (3,) m, arm reach m, how far behind the frontal plane a ball beside the body may be
     met m, earliest time s after release the hand can meet the ball there). ``lateral`` (3,) the unit
-    vector toward the side the ball passes. Two hands only stand; one hand lunges (one wide side step,
+    vector toward the side the ball passes. The body lunges (one wide side step,
     the smallest shift first, then the widest with a full lean), then walks to a standing point
     (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
     plus the distance over ``walk_speed`` m/s at the earliest. ``geo``: the body's Geometry (None: the
@@ -261,8 +265,6 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     zero = np.zeros(3)
     reach = geo.reach
     moves = [("stand", zero, reach, 0.0, 0.0)]
-    if strategy == "both":
-        return moves
     moves += [("lunge", shift * lateral, reach, 0.0, LUNGE_READY) for shift in geo.lunge_shifts]
     moves.append(("lunge", geo.lunge_shifts[-1] * lateral, geo.lean_reach, geo.lean_behind, LUNGE_READY))
     walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth)

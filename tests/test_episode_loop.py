@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sim_core.config import CatchConfig
-from sim_core.episode import Episode
+from sim_core.episode import Episode, simulate
 from sim_core.model import BallSpec
 from sim_core.result import EpisodeResult
 from sim_core.simulation import FALL_PELVIS_HEIGHT, Simulation, standing_state
@@ -100,3 +100,64 @@ def test_the_standing_state_is_settled_and_cached():
     first = standing_state(BallSpec())
     assert standing_state(BallSpec()) is first
     assert 0.9 < first[2] < 1.05                                 # m, COM height
+
+
+def test_a_catch_reports_its_realism_measures_and_eval_summarises_them():
+    """``catch --json`` carries the take's realism measures (sim_core/realism.py); ``eval --json`` their
+    medians and shares in the human ranges over the catches."""
+    from sim_core.evaluate import evaluate
+    from sim_core.realism import MEASURES
+    r = simulate(THROW, CatchConfig(fps=60.0), seed=3)
+    m = r.summary()["realism"]
+    assert set(m) == set(MEASURES)
+    assert r.outcome == "caught" and r.summary()["catch_hand"] in ("L", "R")
+    assert all(m[k] is not None for k in ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact",
+                                         "foot_skate_m", "gaze_error_deg"))
+    assert m["gaze_error_deg"] < 15.0                      # the head follows the ball (sim_core/gaze.py)
+    drawn = r.diagnostics["reaction_time"]                 # s, the catcher's visual delay
+    assert drawn - 1 / 60 <= m["reaction_time"] <= drawn + 0.1
+    json.dumps(r.summary(), allow_nan=False)
+    e = evaluate(3, 93011)
+    assert set(e["realism"]) == set(MEASURES) | {"overall", "catches"}
+    assert e["realism"]["catches"] == round(e["catch_rate"] * 3)
+
+
+def test_a_basketball_is_never_caught_one_handed():
+    """A ball too large or heavy for one hand (rigs/human_ranges.toml [one_hand]) is caught with both:
+    a basketball (0.6 kg, radius 0.12 m) on throws that a tennis ball is caught one-handed on."""
+    from sim_core.grasp import one_hand_holds
+    from sim_core.model import BallSpec
+    from sim_core.planner import choose_strategy
+    from sim_core.throws import sample_throw
+    basketball = BallSpec(0.6, 0.12)
+    assert not one_hand_holds(basketball) and one_hand_holds(BallSpec())
+    rng = np.random.default_rng(93013)
+    throws = [sample_throw(rng, "reach").throw for _ in range(12)]
+    assert {choose_strategy(t) for t in throws} != {"both"}                  # a tennis ball: one hand too
+    for t in throws:
+        assert choose_strategy(ThrowSpec(t.release, t.velocity, basketball)) == "both"
+    one_handed = next(t for t in throws if choose_strategy(t) != "both")
+    r = simulate(ThrowSpec(one_handed.release, one_handed.velocity, basketball), seed=1)
+    assert r.strategy == "both" and r.outcome in ("caught", "missed", "declined")
+
+
+def test_a_standing_catch_moves_its_hands_just_in_time():
+    """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
+    path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
+    both ends (episode.transport)."""
+    from sim_core.episode import transport as move
+    from sim_core.planner import hand_goal
+    ep = Episode(THROW, CatchConfig(), seed=0)
+    assert ep.plan.step is None and ep.plan.walk_to is None and not ep.plan.declined
+    span, end = ep.transport_times
+    t_end = ep.plan.interception_time - end
+    com = ep.data.subtree_com[ep.layout.pelvis]
+    side = ep.sides[0]
+    ready, final = hand_goal("ready", side, ep.plan, com), hand_goal("adapting", side, ep.plan, com)
+    start, v0 = move(t_end - span, side, ep.plan, com, span, end)
+    done, v1 = move(t_end + 0.01, side, ep.plan, com, span, end)
+    mid, vmid = move(t_end - span / 2, side, ep.plan, com, span, end)
+    assert start == pytest.approx(ready) and done == pytest.approx(final)
+    assert mid == pytest.approx(0.5 * (ready + final))
+    assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
+    assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate

@@ -5,9 +5,10 @@
 Prints one JSON object as the last line of stdout (progress goes to stderr): ``catch_time_diff`` (s),
 ``mpjpe_cm``, ``hand_speed_at_catch`` / ``give_m`` / ``give_s`` / ``hand_height_at_catch`` as
 {"sim", "mocap"}, per-joint mean errors, and with ``--reproduce`` the ``fit_residual_m`` of the fitted
-throw and the reproduced take's ``outcome`` (without a ball track the throw is aimed at the hands'
-catch point and ``fit_residual_m`` is null). Without a take (no ``--take``, no ``--reproduce``) only the
-mocap figures are filled in ("sim" is null).
+throw and the reproduced take's ``outcome`` and ``strategy`` (without a ball track the throw is aimed at
+the hands' catch point and ``fit_residual_m`` is null), and ``realism``: the realism measures
+(sim_core/realism.py) of the take and of the person side by side, {"sim": {...}, "mocap": {...}}.
+Without a take (no ``--take``, no ``--reproduce``) only the mocap figures are filled in ("sim" is null).
 
 ``compare_main(argv) -> int`` is the entry for the one command-line front end; ``run_compare(...) -> dict``
 is the same without argument parsing. Neither needs the Blender scene: the BVH is read by ``bvh.py``
@@ -24,8 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...sim_core import mocap_fit
+from ...sim_core import mocap_fit, realism
 from . import bonemap, bvh, metrics
+
+MOCAP_UNMEASURED = ("reaction_time", "gaze_error_deg")   # a clip has no release on its clock, no gaze
 
 
 def log(msg: str) -> None:
@@ -52,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ball-mass", type=float, default=0.6, help="kg of the reproduced ball (basketball 0.6)")
     p.add_argument("--ball-radius", type=float, default=0.12, help="m of the reproduced ball (basketball 0.12)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fps", type=float, default=30.0,
+                   help="frames/s of the reproduced take (120 measures its hand speeds as eval does)")
     p.add_argument("--save-take", help="write the reproduced take (.npz) here")
     p.add_argument("--csv", help="write the per-frame metrics (one row per take frame) to this CSV file")
     p.add_argument("--json", action="store_true", help="print the JSON object (always printed as the last line)")
@@ -123,9 +128,10 @@ def catcher_frame(pos: np.ndarray, frame: int, facing_frame: int):
 
 
 def reproduce_throw(fit: mocap_fit.ThrowFit, pos: np.ndarray, times: np.ndarray, *, mass: float, radius: float):
-    """The ThrowSpec of the fitted real throw in the catcher frame, for sim_core.episode.simulate: the
-    origin is where the person stood at the first fitted sample, -Y the way they faced at the contact
-    (people turn towards the ball while it flies; the simulated catcher starts facing it)."""
+    """The ThrowSpec of the fitted real throw (from its release, ``fit.release_time``) in the catcher
+    frame, for sim_core.episode.simulate: the origin is where the person stood at the first fitted sample,
+    -Y the way they faced at the contact (people turn towards the ball while it flies; the simulated
+    catcher starts facing it)."""
     from ...sim_core.model import BallSpec
     from ...sim_core.throws import ThrowSpec
     k0 = int(np.argmin(np.abs(times - fit.fit.t0)))
@@ -186,14 +192,19 @@ def mocap_catch(out: dict, mpos: np.ndarray, times: np.ndarray, ball):
 
 
 def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, *, flight_time: float,
-                   aim: str, scale_by_height: bool, ball_mass: float, ball_radius: float, seed: int, save_take):
+                   aim: str, scale_by_height: bool, ball_mass: float, ball_radius: float, seed: int, save_take,
+                   fps: float = 30.0):
     """(EpisodeResult, take time offset s): a simulated catch of the clip's throw (fitted to the ball track,
     else aimed at the detected catch point); the throw and where it came from are added to ``out``."""
     from ...sim_core.config import CatchConfig
     from ...sim_core.episode import simulate
     if fit is not None:
         throw = reproduce_throw(fit, mpos, times, mass=ball_mass, radius=ball_radius)
-        offset, out["throw_source"] = fit.fit.t0, "fitted to the ball track"
+        offset = fit.release_time
+        out["throw_source"] = "fitted to the ball track" + (
+            f" after its bounce at {fit.bounce_time:.3f} s, released at the bounce" if fit.bounce_time is not None
+            else f", extended back {fit.lead:.3f} s to where it rose through {mocap_fit.RELEASE_HEIGHT:g} m"
+            if fit.lead > 0 else "")
     else:
         scale_aim = rig_height() / metrics.body_height(mpos[0]) if scale_by_height else 1.0
         throw, offset = aimed_throw(mpos, times, mevent, flight_time=flight_time, relative_to=aim,
@@ -204,10 +215,33 @@ def reproduce_take(out: dict, fit, mpos: np.ndarray, times: np.ndarray, mevent, 
     out["throw"] = throw.to_dict()
     log(f"compare: simulating the throw (release {np.round(throw.release, 2)}, "
         f"velocity {np.round(throw.velocity, 2)} m/s)")
-    result = simulate(throw, CatchConfig(), seed=seed)
+    result = simulate(throw, CatchConfig(fps=fps), seed=seed)
     if save_take:
         result.save(save_take)
     return result, offset
+
+
+def yaw_quats(pos: np.ndarray) -> np.ndarray:
+    """(F, 4) quaternions (w, x, y, z) turning the catcher's rest facing (-Y) to each pose's heading
+    (metrics.heading, from the hips) about Z: the pelvis frame of a clip without joint orientations."""
+    half = 0.5 * (np.array([metrics.heading(p) for p in pos]) + math.pi / 2)
+    return np.stack([np.cos(half), np.zeros_like(half), np.zeros_like(half), np.sin(half)], axis=1)
+
+
+def mocap_realism(mpos: np.ndarray, times: np.ndarray, catch_time: float, ball=None) -> dict:
+    """The realism measures (sim_core/realism.py) of the person in a clip: positions (F, 15, 3) m at
+    ``times`` (F,) s, the catch at ``catch_time`` s, the ball from the track CSV ``ball`` if given (else
+    the hands' midpoint stands in for it). Reaction time and gaze are None: the clip's clock has no
+    release, and a BVH's head joint gives no gaze."""
+    pos = np.asarray(mpos, float)
+    quat = np.repeat(yaw_quats(pos)[:, None], pos.shape[1], axis=1)
+    if ball:
+        track = mocap_fit.read_ball_csv(ball)
+        ball_pos = np.stack([np.interp(times, track.times, track.pos[:, k]) for k in range(3)], axis=1)
+    else:
+        ball_pos = pos[:, list(metrics.HANDS)].mean(axis=1)
+    measures = realism.take_measures(times, metrics.BODY_NAMES, pos, quat, ball_pos, catch_time)
+    return {k: (None if k in MOCAP_UNMEASURED else v) for k, v in measures.items()}
 
 
 def mocap_only(mfig) -> dict:
@@ -220,7 +254,7 @@ def mocap_only(mfig) -> dict:
 
 def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", map_spec="auto",
                 scale_by_height=False, ball_mass=0.6, ball_radius=0.12, seed=0, save_take=None,
-                csv=None, flight_time=1.0, aim="catch") -> dict:
+                csv=None, flight_time=1.0, aim="catch", fps=30.0) -> dict:
     """The ``compare`` figures as a dict (see the module docstring). Raises ValueError with a message
     that says what is wrong (bad files, a clip too short for a catch, --take with --reproduce, ...)."""
     if reproduce and take:
@@ -241,13 +275,16 @@ def run_compare(*, mocap, ball=None, take=None, reproduce=False, units="AUTO", m
     elif reproduce:
         result, offset = reproduce_take(out, fit, mpos, times, mevent, flight_time=flight_time, aim=aim,
                                         scale_by_height=scale_by_height, ball_mass=ball_mass,
-                                        ball_radius=ball_radius, seed=seed, save_take=save_take)
+                                        ball_radius=ball_radius, seed=seed, save_take=save_take, fps=fps)
     if result is None:
         out.update(mocap_only(mfig))
         return out
 
     out["outcome"] = result.outcome
     out["reason"] = result.reason
+    out["strategy"] = result.strategy
+    out["realism"] = {"sim": realism.episode_measures(result),
+                      "mocap": mocap_realism(mpos, times, mevent.time, ball)}
     tpos = take_positions(result)
     try:
         if result.catch_time is None and result.outcome != "caught":
@@ -273,7 +310,7 @@ def options(argv) -> dict:
     a = build_parser().parse_args(argv)
     return dict(mocap=a.mocap, ball=a.ball, take=a.take, reproduce=a.reproduce, units=a.units, map_spec=a.map,
                 scale_by_height=a.scale_by_height, ball_mass=a.ball_mass, ball_radius=a.ball_radius,
-                seed=a.seed, save_take=a.save_take, csv=a.csv, flight_time=a.flight_time, aim=a.aim)
+                seed=a.seed, save_take=a.save_take, csv=a.csv, flight_time=a.flight_time, aim=a.aim, fps=a.fps)
 
 
 def compare_main(argv=None) -> int:

@@ -16,6 +16,7 @@ import numpy as np
 from mathutils import Matrix
 
 from ...sim_core import mocap_fit
+from .cli import mocap_realism
 from ..keys import RESULT_PROPERTY, TAKE_PROPERTY, action_fcurves, object_fcurves, set_keys, write_action
 from ..scene_setup import fill_mesh, material
 from . import bonemap, bvh, metrics
@@ -324,7 +325,7 @@ def compare_in_scene(context, mocap_obj, take=None, *, scale_by_height: bool = F
     ball_csv = info.get("ball_csv") or None
     mev = mocap_event(mpos, mtimes, ball_csv)
     # with a ball track the take is taken to reproduce its throw: take t = 0 is the fitted release time
-    offset = mocap_fit.fit_throw(mocap_fit.read_ball_csv(ball_csv)).fit.t0 if ball_csv else 0.0
+    offset = mocap_fit.fit_throw(mocap_fit.read_ball_csv(ball_csv)).release_time if ball_csv else 0.0
     cmp = metrics.compare(tpos, ttimes, tev, mpos, mtimes, mev, scale_by_height=scale_by_height,
                           take_time_offset=offset)
     columns = metrics.per_frame_columns(cmp)
@@ -332,5 +333,7 @@ def compare_in_scene(context, mocap_obj, take=None, *, scale_by_height: bool = F
                                           if k not in ("frame", "time_s")})
     summary = cmp.summary()
     summary.update({"take": take.name, "mocap": mocap_obj.name, "first_frame": int(first)})
+    summary["realism"] = {"sim": take_info(take).get("realism"),                 # measured when it was baked
+                          "mocap": mocap_realism(mpos, mtimes, mev.time, ball_csv)}
     mocap_obj[COMPARE_PROPERTY] = json.dumps(summary)
     return cmp, frames
