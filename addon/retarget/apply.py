@@ -96,9 +96,9 @@ def catcher_frame(armature, bones: dict, *, floor: float | None = None, scale: f
         ankle_height = (head["foot.L"].z + head["foot.R"].z) / 2.0
         src_heads = np.array([b["head"] for b in skeleton(load_model())])
         tgt_heads = np.array([list(head[b]) for b in BODY_NAMES])
-        scale = solve.leg_length(tgt_heads) / solve.leg_length(src_heads)
+        leg_ratio = solve.leg_length(tgt_heads) / solve.leg_length(src_heads)
         src_ankle = float(np.mean([src_heads[solve.INDEX[f], 2] for f in ("foot.L", "foot.R")]))
-        floor = ankle_height - scale * src_ankle
+        floor = ankle_height - leg_ratio * src_ankle
     m = rot.to_4x4()
     m.translation = (hips.x, hips.y, floor)
     return _placed_by_root_parent(armature, bones, m) @ Matrix.Diagonal((scale, scale, scale, 1.0))

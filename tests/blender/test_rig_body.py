@@ -273,6 +273,10 @@ def test_a_step_catch_leans_only_without_the_rig_body(bpy_session, catch_addon, 
         assert take["info"]["outcome"] == "caught", take["info"]
         lean[from_rig] = take["info"]["retarget"]["max_lean_deg"]
         assert take["info"]["body"]["height"] == pytest.approx(1.983 if from_rig else 1.75, abs=0.002)
+        frame = place_throw(context, rig, (-1.0, 0.0, 1.2))
+        assert frame.to_scale()[0] == pytest.approx(1.0, abs=1e-6)          # the frame is rigid either way
+        # the bundled body's legs are 15 % shorter than the metarig's: its root motion is scaled up
+        assert take["info"]["retarget"]["root_scale"] == pytest.approx(1.0 if from_rig else 1.152, abs=0.01)
     assert lean[True] == 0.0 and lean[False] > 5.0, lean
 
 
