@@ -51,7 +51,10 @@ EARLIEST = 0.45       # s after release: the hands cannot be anywhere sooner
 EARLIEST_LEFT = 0.1   # s, a plan changed on the way meets the ball no sooner than this after the change
 PALM_HALF_THICKNESS = BODY.palm_half_thickness   # m
 TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's surface so it cannot slip between
-LUNGE_SHIFTS = (0.12, 0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for, tried smallest first
+LUNGE_SHIFTS = (0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for, tried smallest first: a lunge
+                                   # falls onto its stepping foot, so that foot lands no nearer than where the
+                                   # falling COM is carried (a 0.12 m shift, its foot 0.33 m out, left the COM
+                                   # over the foot's outer edge after the catch; docs/bodies.md)
 LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
 WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
