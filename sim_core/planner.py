@@ -277,9 +277,9 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     the frontal plane a ball beside the body may be met m, earliest time s after release the hand can meet
     the ball there). ``lateral`` (3,) the unit vector toward the side the ball passes. Two hands only
     stand; one hand lunges (one wide side step, the smallest shift first, then the widest with a full
-    lean), then walks to a standing point (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
-    plus the distance over ``walk_speed`` m/s at the earliest. ``geo``: the body's Geometry (None: the
-    bundled body's)."""
+    lean), then walks to a standing point (the nearest first) when there is time: the hand meets the ball
+    there ``walk_start`` s after release plus the distance over ``walk_speed`` m/s at the earliest.
+    ``geo``: the body's Geometry (None: the bundled body's)."""
     geo = geo or geometry()
     zero = np.zeros(3)
     reach = geo.reach
