@@ -60,9 +60,7 @@ LUNGE_READY = 0.85                 # s after release before a lunging catcher ca
 WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
 WALK_DEPTH = np.arange(-0.6, 0.61, 0.1)     # m, with these forward (-) or backward (+) parts
 LUNGE_FOOT = 0.09, -0.04           # m, the stepping foot's start (x on the left, y): beside the hip
-READY_FOOT = 0.19                  # m, the other foot beside the midline in the ready stance (feet 0.38 m apart)
 BESIDE, ABOVE = 0.3, 1.75          # m, a ball this far aside of the body or this high may be met behind it
-HORIZONTAL = np.array([1.0, 1.0, 0.0])   # the part of a body move the COM is asked for (a lunge's drop is not)
 READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12])}  # m, thesis 4.2.1
 
 
@@ -73,8 +71,7 @@ class Geometry:
     ready_hand held relative to the shoulders, by the arm's reach over the bundled arm's (a); the highest
     reachable palm by the shoulder's height plus the arm's reach; all the rest the bundled body's values
     times its length ratio l (``geometry``). The nearest palm, the comfortable hand point and the two-hand
-    reach go with the trunk they are kept clear of and lean with, so with l, not with the arm. lunge_drops:
-    how far m each of lunge_shifts lowers the shoulders (``lunge_drop``), from the body's legs."""
+    reach go with the trunk they are kept clear of and lean with, so with l, not with the arm."""
 
     shoulder: dict
     comfort: np.ndarray
@@ -97,7 +94,6 @@ class Geometry:
     above: float
     ready_hand: dict
     standing_com: np.ndarray
-    lunge_drops: tuple
 
 
 @functools.lru_cache(maxsize=16)
@@ -117,23 +113,7 @@ def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
         walk_lateral=tuple(WALK_LATERAL * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
         above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
-        standing_com=facts.standing_com,
-        lunge_drops=tuple(lunge_drop(s * k, facts) for s in LUNGE_SHIFTS))
-
-
-def lunge_drop(shift: float, facts) -> float:
-    """How far m a lunge moving the body ``shift`` m aside lowers its hips, and so its shoulders, below the
-    standing pose (body.BodyFacts ``facts``): the stepping foot lands LUNGE_FOOT_RATIO times the shift
-    beyond its hip's start, the other stays in the ready stance (READY_FOOT), and the hip above the foot
-    set wider stands no higher than a straight leg reaches over that spread."""
-    k = facts.scale
-    hip = LUNGE_FOOT[0] * k                                 # m, half the hips' spacing
-    foot = hip + LUNGE_FOOT_RATIO * shift                   # m, the stepping foot aside of the midline
-    spread = max(foot - (shift + hip), (shift - hip) + READY_FOOT * k)   # m, the wider leg's, hip to foot
-    leg = facts.leg_length
-    top = facts.ankle_height + math.sqrt(max(leg * leg - spread * spread, 0.0))
-    standing = facts.standing_pelvis_height(load_gains()["stand"]["knee_bend_deg"])
-    return max(0.0, standing - top)
+        standing_com=facts.standing_com)
 
 
 def _moved(point: np.ndarray, origin: np.ndarray, new_origin: np.ndarray, a: float) -> np.ndarray:
@@ -225,7 +205,7 @@ def plan(throw: ThrowSpec, config: CatchConfig = CatchConfig(), *, alpha: float 
         step = (side, foot + LUNGE_FOOT_RATIO * shift[:2])
     elif kind == "walk":
         walk_to = standing[:2] + shift[:2]
-    return Plan(strategy, point, float(times[i]), standing + shift * HORIZONTAL,
+    return Plan(strategy, point, float(times[i]), standing + shift,
                 palm_targets(strategy, point, throw, times[i], geo.palm_half_thickness),
                 normals=palm_normals(strategy, throw, times[i]), step=step, walk_to=walk_to, geometry=geo)
 
@@ -273,23 +253,21 @@ def replan(plan_: Plan, throw: ThrowSpec, shoulder: np.ndarray, t: float,
 def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed: float,
                geo: Geometry | None = None) -> list[tuple]:
     """The ways the body may move to reach a ball, in the order they are tried: (kind "stand" | "lunge" |
-    "walk", body shift (3,) m (a lunge's lowered by its ``geo.lunge_drops``), arm reach m, how far behind
-    the frontal plane a ball beside the body may be met m, earliest time s after release the hand can meet
-    the ball there). ``lateral`` (3,) the unit vector toward the side the ball passes. Two hands only
-    stand; one hand lunges (one wide side step, the smallest shift first, then the widest with a full
-    lean), then walks to a standing point (the nearest first) when there is time: the hand meets the ball
-    there ``walk_start`` s after release plus the distance over ``walk_speed`` m/s at the earliest.
-    ``geo``: the body's Geometry (None: the bundled body's)."""
+    "walk", body shift (3,) m, arm reach m, how far behind the frontal plane a ball beside the body may be
+    met m, earliest time s after release the hand can meet the ball there). ``lateral`` (3,) the unit
+    vector toward the side the ball passes. Two hands only stand; one hand lunges (one wide side step,
+    the smallest shift first, then the widest with a full lean), then walks to a standing point
+    (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
+    plus the distance over ``walk_speed`` m/s at the earliest. ``geo``: the body's Geometry (None: the
+    bundled body's)."""
     geo = geo or geometry()
     zero = np.zeros(3)
     reach = geo.reach
     moves = [("stand", zero, reach, 0.0, 0.0)]
     if strategy == "both":
         return moves
-    down = np.array([0.0, 0.0, -1.0])
-    lunges = [shift * lateral + drop * down for shift, drop in zip(geo.lunge_shifts, geo.lunge_drops)]
-    moves += [("lunge", shift, reach, 0.0, LUNGE_READY) for shift in lunges]
-    moves.append(("lunge", lunges[-1], geo.lean_reach, geo.lean_behind, LUNGE_READY))
+    moves += [("lunge", shift * lateral, reach, 0.0, LUNGE_READY) for shift in geo.lunge_shifts]
+    moves.append(("lunge", geo.lunge_shifts[-1] * lateral, geo.lean_reach, geo.lean_behind, LUNGE_READY))
     walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth)
     moves += [("walk", d, reach, 0.0, walk_start + length / walk_speed) for d, length in walks]
     return moves
@@ -312,10 +290,8 @@ def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: flo
     """Which points of ``path`` (n, 3) m the hand(s) of ``strategy`` can reach with the body moved by
     ``shift`` (3,) m, one arm reaching ``arm_reach`` m and a ball beside the body met up to ``behind`` m
     behind the frontal plane: (ok (n,) bool, {reason: (n,) bool}, distance from the shoulder (n,) m,
-    comfortable hand point (3,) m). ``arm_reach`` None: the arm's (``geo.reach``); more than that: the
-    waist leans the shoulder toward the ball by the difference, sideways and forward but not up (the
-    distance is then the arm's from the leaned shoulder plus the lean). ``geo``: the body's Geometry
-    (None: the bundled body's)."""
+    comfortable hand point (3,) m). ``arm_reach`` None: the arm's (``geo.reach``); ``geo``: the body's
+    Geometry (None: the bundled body's)."""
     geo = geo or geometry()
     if strategy == "both":
         anchor, comfort, reach = geo.both_anchor + shift, geo.both_centre + shift, geo.both_reach
@@ -324,13 +300,7 @@ def reachable(path: np.ndarray, strategy: str, shift: np.ndarray, arm_reach: flo
         shoulder = geo.shoulder[side]
         anchor, comfort = shoulder + shift, shoulder + geo.comfort + shift
         reach = geo.reach if arm_reach is None else arm_reach
-    rel = path - anchor
-    lean = reach - geo.reach if strategy != "both" else 0.0
-    if lean > 0.0:
-        aside = np.maximum(np.hypot(rel[:, 0], rel[:, 1]) - lean, 0.0)
-        dist = np.hypot(aside, rel[:, 2]) + lean
-    else:
-        dist = np.linalg.norm(rel, axis=1)
+    dist = np.linalg.norm(path - anchor, axis=1)
     beside_or_above = (np.abs(path[:, 0] - shift[0]) > geo.beside) | (path[:, 2] > geo.above)
     y = path[:, 1] - shift[1]
     in_front = (y <= geo.front) | (beside_or_above & (y <= behind))

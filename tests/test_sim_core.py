@@ -463,7 +463,6 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
     the smallest lunge (0.2 m, its foot 0.49 m out, times l for every body) catches it and stands."""
     from sim_core import planner
     from sim_core.evaluate import episode_seed, suite_throw
-    from sim_core.body import catcher_body
     from sim_core.bodyspec import BodySpec
     for spec in (BodySpec.bundled(), BodySpec.from_height(1.55), BodySpec.from_height(1.95)):
         geo = planner.geometry(spec)
@@ -475,25 +474,8 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()
-    near = dataclasses.replace(geo, lunge_shifts=(0.12,) + geo.lunge_shifts,
-                               lunge_drops=(planner.lunge_drop(0.12, catcher_body()),) + geo.lunge_drops)
+    near = dataclasses.replace(geo, lunge_shifts=(0.12,) + geo.lunge_shifts)
     monkeypatch.setattr(planner, "geometry", lambda spec=None: near)
     assert plan(throw, CatchConfig()).step[1][0] == pytest.approx(0.33)
     assert simulate(throw, CatchConfig(), seed=seed).outcome == "fell"
 
-
-def test_a_lunge_plans_its_shoulders_as_low_as_its_wide_stance_and_the_lean_reaches_aside_not_up():
-    """The lunge's shoulders are lowered by its drop (wider lunges lower more, every body), and the waist's
-    lean adds its reach sideways: a ball straight above the leaned shoulder gets none of it."""
-    from sim_core import planner
-    from sim_core.bodyspec import BodySpec
-    for spec in (BodySpec.bundled(), BodySpec.from_height(1.55), BodySpec.from_height(1.95)):
-        drops = planner.geometry(spec).lunge_drops
-        assert 0.0 < drops[0] < drops[1] < drops[2] < 0.2 * spec.scale
-    geo = planner.geometry()
-    lean = geo.lean_reach - geo.reach
-    shoulder = geo.shoulder["L"]
-    aside = shoulder + np.array([geo.reach + 0.5 * lean, 0.0, 0.0])        # beside the shoulder
-    above = shoulder + np.array([0.0, 0.0, geo.reach + 0.5 * lean])        # straight above it
-    ok = planner.reachable(np.array([aside, above]), "left", np.zeros(3), geo.lean_reach, geo=geo)[1]
-    assert ok["beyond the arm's reach"].tolist() == [True, False]
