@@ -54,7 +54,7 @@ TWO_HAND_SQUEEZE = 0.012      # m, two palms aim this much inside the ball's sur
 LUNGE_SHIFTS = (0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for, tried smallest first: a lunge
                                    # falls onto its stepping foot, so that foot lands no nearer than where the
                                    # falling COM is carried (a 0.12 m shift, its foot 0.33 m out, left the COM
-                                   # over the foot's outer edge after the catch; docs/bodies.md)
+                                   # over the foot's outer edge while the arm reached; docs/bodies.md)
 LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
 WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
