@@ -10,6 +10,7 @@ same result bit for bit.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import time
 
 import mujoco
@@ -35,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 2
+EPISODE_VERSION = 3
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -58,7 +59,7 @@ class Episode:
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
-        self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
+        self.transport_times = tuple(gains["transport"][k] for k in ("time", "end", "skew"))   # s, s, 1
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -183,7 +184,8 @@ class Episode:
             normal = self.plan.normals[s] if self.phase != "ready" else None
             if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
                 goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
-                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
+                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal,
+                                              reach_to=self.plan.hands[s])
                 continue
             goal = hand_goal(self.phase, s, self.plan, com)
             command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
@@ -275,8 +277,9 @@ class Episode:
         self.enter("catching", t)
         palm = self.data.site_xpos[self.layout.palm[side]]
         grasp = self.grasp
-        return Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
+        give = Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
                                grasp.body_velocity(self.layout.hand[side], palm) if self.meet else None)
+        return at_least(give, self.catch["give_min"])
 
     # ---- outcome ---------------------------------------------------------------------------------
 
@@ -341,19 +344,31 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     return diagnostics
 
 
-def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
+def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float, skew: float = 1.0
               ) -> tuple[np.ndarray, np.ndarray]:
     """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
     path from the ready pose to the interception target of ``plan_`` over ``span`` s (gains.toml
-    [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
-    is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
-    (3,) m: the COM now (``planner.hand_goal``)."""
+    [transport] time), ending ``end`` s ([transport] end) before the planned interception time. The path's
+    clock runs as the share of the span gone to the power ``skew`` ([transport] skew, 1 = plain minimum
+    jerk, fastest half way), so the hand speeds up gently and is fastest later: at skew 1.5 two thirds of
+    the way, about 0.3 s before the ball arrives, as people's is 0.15-0.35 s before. ``com`` (3,) m: the
+    COM now (``planner.hand_goal``)."""
     ready = hand_goal("ready", side, plan_, com)
     final = hand_goal("adapting", side, plan_, com)
-    tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
+    x = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)     # share of the span
+    tau = x ** skew
+    dtau = skew * x ** (skew - 1.0) if x > 0.0 else float(skew == 1.0)           # d tau / d x
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
-    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
+    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) * dtau / span   # its rate, 1/s
     return ready + s * (final - ready), ds * (final - ready)
+
+
+def at_least(give: Give, least: float) -> Give:
+    """``give`` with a stopping distance of at least ``least`` m (gains.toml [catch] give_min). The
+    work-energy principle (thesis Eq. 4.2) gives the shortest give that stops the ball within F_max,
+    m v^2 / (2 F_max); people give more than that, 0.15-0.40 m (rigs/human_ranges.toml), and a longer
+    give only lowers the force that stops the ball."""
+    return give if give.distance >= least else replace(give, distance=least)
 
 
 def phase_gains(gains: dict) -> dict:

@@ -143,13 +143,14 @@ def test_a_basketball_is_never_caught_one_handed():
 
 def test_a_standing_catch_moves_its_hands_just_in_time():
     """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
-    path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
-    both ends (episode.transport)."""
+    path ending gains.toml [transport] end s before the interception time, at rest at both ends; unskewed
+    it is fastest half way, skewed by [transport] skew later, 0.15-0.35 s before the ball as people's hand
+    (episode.transport), and its velocity is the rate of its position."""
     from sim_core.episode import transport as move
     from sim_core.planner import hand_goal
     ep = Episode(THROW, CatchConfig(), seed=0)
     assert ep.plan.step is None and ep.plan.walk_to is None and not ep.plan.declined
-    span, end = ep.transport_times
+    span, end, skew = ep.transport_times
     t_end = ep.plan.interception_time - end
     com = ep.data.subtree_com[ep.layout.pelvis]
     side = ep.sides[0]
@@ -161,3 +162,23 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     assert mid == pytest.approx(0.5 * (ready + final))
     assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
     assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate
+    times = np.linspace(t_end - span, t_end, 701)
+    path = [move(t, side, ep.plan, com, span, end, skew) for t in times]
+    speed = [float(np.linalg.norm(v)) for _, v in path]
+    assert path[0][0] == pytest.approx(ready) and path[-1][0] == pytest.approx(final)
+    assert 0.15 <= ep.plan.interception_time - times[int(np.argmax(speed))] <= 0.35
+    rate = np.gradient(np.array([p for p, _ in path]), times, axis=0)
+    assert np.allclose(rate[1:-1], np.array([v for _, v in path])[1:-1], atol=1e-2 * max(speed))
+
+
+def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one():
+    """After contact the palm gives over m v^2 / (2 F_max) (thesis Eq. 4.2), or gains.toml [catch]
+    give_min if that is longer (episode.at_least): a longer give stops the ball with less force."""
+    from sim_core.episode import at_least
+    from sim_core.planner import Give
+    least = load_gains()["catch"]["give_min"]
+    slow = Give.at_contact(np.zeros(3), np.array([0.0, 5.0, 0.0]), 0.057, 8.0)
+    fast = Give.at_contact(np.zeros(3), np.array([0.0, 20.0, 0.0]), 0.057, 8.0)
+    assert slow.distance < least < fast.distance
+    assert at_least(slow, least).distance == least and at_least(slow, least).speed == slow.speed
+    assert at_least(fast, least) is fast
