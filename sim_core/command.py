@@ -10,16 +10,13 @@ import numpy as np
 @dataclass
 class HandTarget:
     """Where one palm should be: pos (3,) m, vel (3,) m/s, and the virtual spring kp N/m, kd N s/m;
-    normal (3,) unit vector the palm should face (None: any). reach_to (3,) m: where the hand is going,
-    whose distance from the shoulder the elbow unfolds to (None: pos), so an arm on its way to a far
-    target opens as it goes instead of folding under the hand's pull."""
+    normal (3,) unit vector the palm should face (None: any)."""
 
     pos: np.ndarray
     vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     kp: float = 300.0
     kd: float = 30.0
     normal: np.ndarray | None = None
-    reach_to: np.ndarray | None = None
 
 
 @dataclass

@@ -10,8 +10,8 @@ same result bit for bit.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -59,7 +59,7 @@ class Episode:
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
-        self.transport_times = tuple(gains["transport"][k] for k in ("time", "end", "skew"))   # s, s, 1
+        self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -184,8 +184,7 @@ class Episode:
             normal = self.plan.normals[s] if self.phase != "ready" else None
             if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
                 goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
-                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal,
-                                              reach_to=self.plan.hands[s])
+                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
                 continue
             goal = hand_goal(self.phase, s, self.plan, com)
             command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
@@ -344,22 +343,18 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     return diagnostics
 
 
-def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float, skew: float = 1.0
+def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
               ) -> tuple[np.ndarray, np.ndarray]:
     """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
     path from the ready pose to the interception target of ``plan_`` over ``span`` s (gains.toml
-    [transport] time), ending ``end`` s ([transport] end) before the planned interception time. The path's
-    clock runs as the share of the span gone to the power ``skew`` ([transport] skew, 1 = plain minimum
-    jerk, fastest half way), so the hand speeds up gently and is fastest later: at skew 1.5 two thirds of
-    the way, about 0.3 s before the ball arrives, as people's is 0.15-0.35 s before. ``com`` (3,) m: the
-    COM now (``planner.hand_goal``)."""
+    [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
+    is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
+    (3,) m: the COM now (``planner.hand_goal``)."""
     ready = hand_goal("ready", side, plan_, com)
     final = hand_goal("adapting", side, plan_, com)
-    x = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)     # share of the span
-    tau = x ** skew
-    dtau = skew * x ** (skew - 1.0) if x > 0.0 else float(skew == 1.0)           # d tau / d x
+    tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
-    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) * dtau / span   # its rate, 1/s
+    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
     return ready + s * (final - ready), ds * (final - ready)
 
 

@@ -51,7 +51,7 @@ class Reaching:
         kin, L, reach = self.kin, self.layout, self.reach
         free = self.arm_free[side]
         q_des[free] = kin.q[free]
-        q_des[free[2]] = self.elbow_for(data, side, hand.pos if hand.reach_to is None else hand.reach_to)
+        q_des[free[2]] = self.elbow_for(data, side, hand.pos)
         q_des[L.waist] = kin.q[L.waist]
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)

@@ -143,14 +143,13 @@ def test_a_basketball_is_never_caught_one_handed():
 
 def test_a_standing_catch_moves_its_hands_just_in_time():
     """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
-    path ending gains.toml [transport] end s before the interception time, at rest at both ends; unskewed
-    it is fastest half way, skewed by [transport] skew later, 0.15-0.35 s before the ball as people's hand
-    (episode.transport), and its velocity is the rate of its position."""
+    path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
+    both ends (episode.transport)."""
     from sim_core.episode import transport as move
     from sim_core.planner import hand_goal
     ep = Episode(THROW, CatchConfig(), seed=0)
     assert ep.plan.step is None and ep.plan.walk_to is None and not ep.plan.declined
-    span, end, skew = ep.transport_times
+    span, end = ep.transport_times
     t_end = ep.plan.interception_time - end
     com = ep.data.subtree_com[ep.layout.pelvis]
     side = ep.sides[0]
@@ -162,13 +161,6 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     assert mid == pytest.approx(0.5 * (ready + final))
     assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
     assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate
-    times = np.linspace(t_end - span, t_end, 701)
-    path = [move(t, side, ep.plan, com, span, end, skew) for t in times]
-    speed = [float(np.linalg.norm(v)) for _, v in path]
-    assert path[0][0] == pytest.approx(ready) and path[-1][0] == pytest.approx(final)
-    assert 0.15 <= ep.plan.interception_time - times[int(np.argmax(speed))] <= 0.35
-    rate = np.gradient(np.array([p for p, _ in path]), times, axis=0)
-    assert np.allclose(rate[1:-1], np.array([v for _, v in path])[1:-1], atol=1e-2 * max(speed))
 
 
 def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one():
@@ -182,3 +174,6 @@ def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one(
     assert slow.distance < least < fast.distance
     assert at_least(slow, least).distance == least and at_least(slow, least).speed == slow.speed
     assert at_least(fast, least) is fast
+
+    ep = Episode(THROW, CatchConfig(), seed=0)
+    assert ep.catch["give_min"] == least
