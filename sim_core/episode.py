@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -275,8 +276,9 @@ class Episode:
         self.enter("catching", t)
         palm = self.data.site_xpos[self.layout.palm[side]]
         grasp = self.grasp
-        return Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
+        give = Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
                                grasp.body_velocity(self.layout.hand[side], palm) if self.meet else None)
+        return at_least(give, self.catch["give_min"])
 
     # ---- outcome ---------------------------------------------------------------------------------
 
@@ -354,6 +356,14 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
     return ready + s * (final - ready), ds * (final - ready)
+
+
+def at_least(give: Give, least: float) -> Give:
+    """``give`` with a stopping distance of at least ``least`` m (gains.toml [catch] give_min). The
+    work-energy principle (thesis Eq. 4.2) gives the shortest give that stops the ball within F_max,
+    m v^2 / (2 F_max); people give more than that, 0.15-0.40 m (rigs/human_ranges.toml), and a longer
+    give only lowers the force that stops the ball."""
+    return give if give.distance >= least else replace(give, distance=least)
 
 
 def phase_gains(gains: dict) -> dict:

@@ -161,3 +161,19 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     assert mid == pytest.approx(0.5 * (ready + final))
     assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
     assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate
+
+
+def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one():
+    """After contact the palm gives over m v^2 / (2 F_max) (thesis Eq. 4.2), or gains.toml [catch]
+    give_min if that is longer (episode.at_least): a longer give stops the ball with less force."""
+    from sim_core.episode import at_least
+    from sim_core.planner import Give
+    least = load_gains()["catch"]["give_min"]
+    slow = Give.at_contact(np.zeros(3), np.array([0.0, 5.0, 0.0]), 0.057, 8.0)
+    fast = Give.at_contact(np.zeros(3), np.array([0.0, 20.0, 0.0]), 0.057, 8.0)
+    assert slow.distance < least < fast.distance
+    assert at_least(slow, least).distance == least and at_least(slow, least).speed == slow.speed
+    assert at_least(fast, least) is fast
+
+    ep = Episode(THROW, CatchConfig(), seed=0)
+    assert ep.catch["give_min"] == least
