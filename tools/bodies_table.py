@@ -64,8 +64,9 @@ def walk_table(n: int) -> str:
             "| external force |", "|---" * 7 + "|"]
     for label, body in WALKS:
         w = run(["walk", "--random", str(n), "--json", *body])
-        rows.append(f"| {label} | {w['arrived']} of {w['n']} | {w['fell']} | {w['mean_time_to_arrive']:.1f} s / "
-                    f"{w['max_time_to_arrive']:.1f} s | {100 * w['mean_position_error']:.1f} cm | "
+        arrived, fell = round(w["success_rate"] * w["n"]), round(w["fall_rate"] * w["n"])
+        rows.append(f"| {label} | {arrived} of {w['n']} | {fell} | {w['mean_time_to_arrive']:.1f} s / "
+                    f"{w['longest_time_to_arrive']:.1f} s | {100 * w['mean_position_error']:.1f} cm | "
                     f"{100 * w['mean_stance_slip']:.1f} cm | {w['max_external_force']:g} N |")
     return "\n".join(rows)
 
