@@ -180,14 +180,15 @@ class Episode:
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
+        standing = self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
-            if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
-                goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
-                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
-                continue
-            goal = hand_goal(self.phase, s, self.plan, com)
-            command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
+            if standing:                 # just in time
+                goal, move = transport(t, s, self.plan, com, *self.transport_times)
+                goal, hand_vel = goal + shift, vel + move
+            else:
+                goal, hand_vel = hand_goal(self.phase, s, self.plan, com) + shift, vel
+            command.hands[s] = HandTarget(goal, hand_vel, kp=kp, kd=kd, normal=normal)
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
@@ -209,17 +210,9 @@ class Episode:
         return self.stop_at
 
     def walk_pace(self, t: float, target: np.ndarray) -> float | None:
-        """The speed m/s a walking catch keeps to. Before the ball touches: the pace that brings its COM to
-        ``target`` (2,) m ``[plan] arrive_before`` s before the ball reaches the interception point, not as
-        soon as it can (a body that comes early at full speed runs past), and None (the gait's own top
-        speed) once that time has come. After the ball touches: 0, steps only to come to rest (walking
-        back to the stop at full speed overshoots it again and again; docs/results.md)."""
-        if self.contact_time is not None:
-            return 0.0
-        t_left = self.plan.interception_time - self.arrive_before - t
-        if t_left <= 0.0:
-            return None
-        return _dist(self.data.subtree_com[self.layout.pelvis][:2], target) / t_left
+        """The speed m/s a walking catch keeps to at ``t`` s toward ``target`` (2,) m (``pace``)."""
+        com = self.data.subtree_com[self.layout.pelvis][:2]
+        return pace(com, target, self.plan.interception_time - self.arrive_before - t, self.contact_time)
 
     def shoulder_then(self, t: float) -> np.ndarray:
         """Where the catching hand's shoulder (3,) m will be at the planned interception time, walking on
@@ -341,6 +334,20 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     if ep.sim.diverged_at is not None:
         diagnostics["diverged"] = True
     return diagnostics
+
+
+def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float | None) -> float | None:
+    """The speed m/s a walking catch keeps to. Before the ball touches (``contact_time`` None): the pace
+    that brings its COM ``com`` (2,) m to ``target`` (2,) m in ``t_left`` s, ``[plan] arrive_before`` s
+    before the ball reaches the interception point, not as soon as it can (a body that comes early at
+    full speed runs past), and None (the gait's own top speed) once that time has come. After the ball
+    touches: 0, steps only to come to rest (walking back to the stop at full speed overshoots it again
+    and again; docs/results.md)."""
+    if contact_time is not None:
+        return 0.0
+    if t_left <= 0.0:
+        return None
+    return _dist(com, target) / t_left
 
 
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
