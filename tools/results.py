@@ -461,9 +461,17 @@ def readme_rows(recs: dict) -> str:
                      f"{pct_span([e['by_tier'][tier]['catch_rate'] for e in es])} of "
                      f"{es[0]['by_tier'][tier]['n']} throws on each of {len(es)} seeds",
                      eval_cmd if tier == "reach" else "the same", "[results](docs/results.md)"])
+    def share(measure: str) -> str:
+        return pct_span([e["realism"][measure]["share_in_human_range"] for e in es])
+
     rows += [
         ["falls while catching", f"{falls} of {sum(e['n'] for e in es)} episodes", "the same",
          "[results](docs/results.md)"],
+        ["catching like a person (share of catches in people's range)",
+         f"gaze {share('gaze_error_deg')}, reaction {share('reaction_time')}, hand speed at contact "
+         f"{share('hand_speed_at_contact')}, give {share('give_m')}, peak hand speed's lead "
+         f"{share('peak_hand_speed_lead')}; every measure {pct_span([e['realism']['overall'] for e in es])}",
+         "the same", "[realism](docs/realism.md)"],
         ["learned timing policy (not the default)",
          f"{pol['trained']['caught']} caught of {len(pol['seed']) * pol['n']} held-out throws, against "
          f"{pol['fixed']['caught']} for the fixed schedule (the default); thesis reward {reward_difference(recs)} "
