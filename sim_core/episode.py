@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -35,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 2
+EPISODE_VERSION = 4
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -179,14 +180,15 @@ class Episode:
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
+        standing = self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
-            if self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None:
-                goal, move = transport(t, s, self.plan, com, *self.transport_times)   # just in time
-                command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal)
-                continue
-            goal = hand_goal(self.phase, s, self.plan, com)
-            command.hands[s] = HandTarget(goal + shift, vel, kp=kp, kd=kd, normal=normal)
+            if standing:                 # just in time
+                goal, move = transport(t, s, self.plan, com, *self.transport_times)
+                goal, hand_vel = goal + shift, vel + move
+            else:
+                goal, hand_vel = hand_goal(self.phase, s, self.plan, com) + shift, vel
+            command.hands[s] = HandTarget(goal, hand_vel, kp=kp, kd=kd, normal=normal)
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
@@ -208,17 +210,9 @@ class Episode:
         return self.stop_at
 
     def walk_pace(self, t: float, target: np.ndarray) -> float | None:
-        """The speed m/s a walking catch keeps to. Before the ball touches: the pace that brings its COM to
-        ``target`` (2,) m ``[plan] arrive_before`` s before the ball reaches the interception point, not as
-        soon as it can (a body that comes early at full speed runs past), and None (the gait's own top
-        speed) once that time has come. After the ball touches: 0, steps only to come to rest (walking
-        back to the stop at full speed overshoots it again and again; docs/results.md)."""
-        if self.contact_time is not None:
-            return 0.0
-        t_left = self.plan.interception_time - self.arrive_before - t
-        if t_left <= 0.0:
-            return None
-        return _dist(self.data.subtree_com[self.layout.pelvis][:2], target) / t_left
+        """The speed m/s a walking catch keeps to at ``t`` s toward ``target`` (2,) m (``pace``)."""
+        com = self.data.subtree_com[self.layout.pelvis][:2]
+        return pace(com, target, self.plan.interception_time - self.arrive_before - t, self.contact_time)
 
     def shoulder_then(self, t: float) -> np.ndarray:
         """Where the catching hand's shoulder (3,) m will be at the planned interception time, walking on
@@ -275,8 +269,9 @@ class Episode:
         self.enter("catching", t)
         palm = self.data.site_xpos[self.layout.palm[side]]
         grasp = self.grasp
-        return Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
+        give = Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
                                grasp.body_velocity(self.layout.hand[side], palm) if self.meet else None)
+        return at_least(give, self.catch["give_min"])
 
     # ---- outcome ---------------------------------------------------------------------------------
 
@@ -341,6 +336,20 @@ def catch_diagnostics(ep: Episode, caught: bool, wall_seconds: float) -> dict:
     return diagnostics
 
 
+def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float | None) -> float | None:
+    """The speed m/s a walking catch keeps to. Before the ball touches (``contact_time`` None): the pace
+    that brings its COM ``com`` (2,) m to ``target`` (2,) m in ``t_left`` s, ``[plan] arrive_before`` s
+    before the ball reaches the interception point, not as soon as it can (a body that comes early at
+    full speed runs past), and None (the gait's own top speed) once that time has come. After the ball
+    touches: 0, steps only to come to rest (walking back to the stop at full speed overshoots it again
+    and again; docs/results.md)."""
+    if contact_time is not None:
+        return 0.0
+    if t_left <= 0.0:
+        return None
+    return _dist(com, target) / t_left
+
+
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
               ) -> tuple[np.ndarray, np.ndarray]:
     """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
@@ -354,6 +363,14 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
     return ready + s * (final - ready), ds * (final - ready)
+
+
+def at_least(give: Give, least: float) -> Give:
+    """``give`` with a stopping distance of at least ``least`` m (gains.toml [catch] give_min). The
+    work-energy principle (thesis Eq. 4.2) gives the shortest give that stops the ball within F_max,
+    m v^2 / (2 F_max); people give more than that, 0.15-0.40 m (rigs/human_ranges.toml), and a longer
+    give only lowers the force that stops the ball."""
+    return give if give.distance >= least else replace(give, distance=least)
 
 
 def phase_gains(gains: dict) -> dict:
