@@ -7,7 +7,7 @@ from the Rigify metarig and the Mixamo test rig) it runs
 
 on each seed of SEEDS, and ``walk --random 50 --json`` for the three heights, then replaces the part of
 docs/bodies.md between ``<!-- bodies:begin -->`` and ``<!-- bodies:end -->``. About 15 minutes on two
-cores. ``--quick`` runs 6 throws per eval and 2 walks and prints the tables without writing.
+cores. It prints the tables too; ``--quick`` runs 6 throws per eval and 2 walks and only prints.
 """
 
 from __future__ import annotations
@@ -78,14 +78,14 @@ def main(argv=None) -> int:
     n, walks = (6, 2) if a.quick else (150, 50)
     body = "\n\n".join([f"### reach tier\n\n{tier_table('reach', n)}", f"### step tier\n\n{tier_table('step', n)}",
                         f"### walks (`walk --random {walks}`)\n\n{walk_table(walks)}"])
+    print(body)
     if a.quick:
-        print(body)
         return 0
     text = DOC.read_text()
-    pattern = re.compile(r"(<!-- bodies:begin -->\n).*?(\n<!-- bodies:end -->)", re.S)
+    pattern = re.compile(r"(<!-- bodies:begin -->\n).*?(<!-- bodies:end -->)", re.S)
     if not pattern.search(text):
         raise SystemExit(f"{DOC} has no <!-- bodies:begin --> ... <!-- bodies:end --> markers")
-    DOC.write_text(pattern.sub(lambda m: m.group(1) + body + m.group(2), text))
+    DOC.write_text(pattern.sub(lambda m: m.group(1) + body + "\n" + m.group(2), text))
     print(f"wrote {DOC}")
     return 0
 
