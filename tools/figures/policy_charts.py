@@ -35,7 +35,7 @@ from sim_core.planner import FixedSchedule, plan  # noqa: E402
 from sim_core.policy import policy_schedule  # noqa: E402
 from sim_core.skills import load_gains  # noqa: E402
 from sim_core.throws import TIERS, episode_seed, suite_throw  # noqa: E402
-from sim_core.train import run_episode  # noqa: E402
+from sim_core.train import run_episode, training_body, training_config  # noqa: E402
 
 PHASE_KEYS = ["ready", "reaching", "adapting", "catching"]
 PHASE_COLOURS = {"ready": "#56b4e9", "reaching": "#e69f00", "adapting": "#009e73", "catching": "#cc79a7"}
@@ -87,14 +87,15 @@ def bar_of(phase_time: dict) -> dict:
 
 
 def fixed_rewards(log: dict, n: int) -> list[float]:
-    """Terminal rewards of the fixed schedule on the first ``n`` training throws (same reaction seeds)."""
+    """Terminal rewards of the fixed schedule on the first ``n`` training throws (the same bodies and
+    reaction seeds)."""
     seed = log["summary"]["seed"]
     tiers = tuple(log["summary"]["options"]["tiers"])
     out = []
     for e in log["history"][:n]:
-        st = suite_throw(seed, e["index"], tiers)
+        st = suite_throw(seed, e["index"], tiers, body=training_body(e["index"]))
         fixed = FixedSchedule(**load_gains()["schedule"])
-        ep = Episode(st.throw, CatchConfig(), episode_seed(seed, e["index"]), fixed)
+        ep = Episode(st.throw, training_config(e["index"]), episode_seed(seed, e["index"]), fixed)
         ep.stop_at_reward = True
         ep.run()
         out.append(ep.reward())
