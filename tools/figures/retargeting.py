@@ -35,12 +35,8 @@ def _setup_bpy():
 
 
 def rigify_rig(bpy):
-    bpy.ops.wm.read_homefile(use_empty=True)
-    bpy.ops.object.armature_human_metarig_add()
-    metarig = bpy.context.view_layer.objects.active
-    bpy.ops.pose.rigify_generate()
-    rig = bpy.context.view_layer.objects.active
-    bpy.data.objects.remove(metarig)
+    """A generated Rigify rig (``bpy_bootstrap.rigify_rig``) with its widget shapes left out of renders."""
+    rig = bpy_bootstrap.rigify_rig(bpy)
     for coll in bpy.data.collections:            # Rigify's widget shapes stay out of the picture
         if coll.name.startswith("WGTS"):
             coll.hide_render = True
