@@ -108,9 +108,20 @@ def run_batch(jobs: list[TakeJob], opts: BatchOptions) -> BatchReport:
 
 
 def _run_todo(todo: list[TakeJob], run: _Run, template: CatcherTemplate) -> None:
-    """Simulate, bake, render and commit the takes ``todo``, logging progress."""
+    """Simulate, bake, render and commit the takes ``todo``, logging progress. The workers start first;
+    an interrupt at any point after that (even before they are given a take) stops them at once."""
+    pool = start_pool(todo, run.opts.jobs)
+    try:
+        _bake_todo(todo, run, template, pool)
+    except BaseException:
+        if pool is not None:
+            pool.terminate()
+        raise
+
+
+def _bake_todo(todo: list[TakeJob], run: _Run, template: CatcherTemplate, pool) -> None:
+    """``_run_todo``'s work with the worker ``pool`` (None: simulate in this process)."""
     layout, opts = run.layout, run.opts
-    pool = start_pool(todo, opts.jobs)
     if todo and not opts.single_file:
         template.prepare()                      # while the workers start
     t0 = time.perf_counter()
