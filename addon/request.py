@@ -4,8 +4,9 @@
 ``CatchConfig``, seed) and, for a rig other than the bundled catcher, the ``RetargetTarget`` (bone map,
 catcher frame, retarget options, the body). A foreign rig is simulated with a body of its own size and
 proportions (``rig_body``: measured through its bone map, Height and Mass overridable in the panel), so
-its take needs no kinematic lean; the bundled rig keeps the bundled body. Every check runs here, before any Blender data is made, and a failed
-check raises ``CatchInputError`` (a ValueError) whose message uses the panel's names and says what to do.
+its take needs no kinematic lean; the bundled rig keeps the bundled body. Every check runs here, before
+any Blender data is made, and a failed check raises ``CatchInputError`` (a ValueError) whose message uses
+the panel's names and says what to do.
 ``describe_error`` turns any ValueError (sim_core's included) into the one line the panel shows.
 
 The catcher frame is the armature's local space for the bundled rig (metres, Z up, the catcher at the

@@ -2,9 +2,10 @@
 
 ``body_facts(model)`` measures a model of the catcher (rigs/catcher/catcher.xml, or any MJCF with the same
 body, site and geom names): shoulder positions, arm and leg segment lengths, palm half thickness, ankle
-height, pelvis height and gravity (the character's mass is model.Layout.mass). ``body_facts_of(spec)`` holds those of
-the model of a ``bodyspec.BodySpec`` (cached per spec); ``catcher_body()`` those of the bundled model. A body of other proportions changes the planner's reach, the controllers' arm
-and leg lengths and the standing pose's height without edits elsewhere. The arms are alike and so are the
+height, pelvis height and gravity (the character's mass is model.Layout.mass). ``body_facts_of(spec)``
+holds those of the model of a ``bodyspec.BodySpec`` (cached per spec); ``catcher_body()`` those of the
+bundled model. A body of other proportions changes the planner's reach, the controllers' arm and leg
+lengths and the standing pose's height without edits elsewhere. The arms are alike and so are the
 legs: the left ones are measured.
 """
 

@@ -344,8 +344,6 @@ def add_config_args(p: argparse.ArgumentParser, *, fps: bool = True, f_max: bool
 # ---- the catcher's body ---------------------------------------------------------------------------
 
 LIGHTEST_BODY = 20.0    # kg: a --mass below this is taken for a ball's mass given the old way
-
-
 BODY_OPTIONS = ("--height", "--mass", "--body")
 
 

@@ -2,9 +2,9 @@
 
 The MJCF file (``rigs/catcher/catcher.xml``) holds bodies, geoms and hinges; ``rigs/catcher/joints.toml``
 holds each hinge's range and torque limit. The template is the bundled body; a ``bodyspec.BodySpec`` of
-another size scales it segment by segment (``scale_body``). ``load_model`` joins them, adds one torque actuator per hinge
-(a PD servo with implicit damping plus a feed-forward term, see ``controllers.py``), a free ball and the
-grasp welds. Nothing here applies force to the character: actuators act only on its hinges.
+another size scales it segment by segment (``scale_body``). ``load_model`` joins them, adds one torque
+actuator per hinge (a PD servo with implicit damping plus a feed-forward term, see ``controllers.py``), a
+free ball and the grasp welds. Nothing here applies force to the character: actuators act only on its hinges.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .body import STANDING_COM, body_facts_of, catcher_body  # noqa: F401 (STANDING_COM: the add-on's preview)
+from .body import body_facts_of, catcher_body
 from .bodyspec import BodySpec, scaled_gains
 from .config import CatchConfig
 from .grasp import one_hand_holds

@@ -22,6 +22,7 @@ import numpy as np
 
 from .gaze import EYES
 from .model import RIGS
+from .rotations import rotate
 
 HUMAN_RANGES = RIGS / "human_ranges.toml"
 MEASURES = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "give_m", "give_s",
@@ -84,15 +85,6 @@ def speeds(times: np.ndarray, pos: np.ndarray) -> np.ndarray:
         return np.zeros(len(times))
     step = np.linalg.norm(np.diff(pos, axis=0), axis=1) / np.maximum(np.diff(times), 1e-9)
     return np.concatenate([step[:1], step])
-
-
-def rotate(quat: np.ndarray, v) -> np.ndarray:
-    """Vectors (F, 3): ``v`` (3,) or (F, 3) turned by the unit quaternions ``quat`` (F, 4) (w, x, y, z)."""
-    quat = np.asarray(quat, float)
-    w, u = quat[:, :1], quat[:, 1:]
-    v = np.broadcast_to(np.asarray(v, float), u.shape)
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
 
 
 def in_frame(quat: np.ndarray, origin: np.ndarray, pos: np.ndarray) -> np.ndarray:

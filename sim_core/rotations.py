@@ -1,4 +1,5 @@
-"""Rotation helpers shared by baking and retargeting (numpy only; quaternions are (w, x, y, z))."""
+"""Rotation helpers shared by baking, retargeting and the realism measures (numpy only; quaternions are
+(w, x, y, z))."""
 
 from __future__ import annotations
 
@@ -15,3 +16,12 @@ def quat_to_matrix(q) -> np.ndarray:
         np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
         np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
     ], -2)
+
+
+def rotate(quat: np.ndarray, v) -> np.ndarray:
+    """Vectors (F, 3): ``v`` (3,) or (F, 3) turned by the unit quaternions ``quat`` (F, 4) (w, x, y, z)."""
+    quat = np.asarray(quat, float)
+    w, u = quat[:, :1], quat[:, 1:]
+    v = np.broadcast_to(np.asarray(v, float), u.shape)
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)

@@ -31,10 +31,9 @@ import math
 import mujoco
 import numpy as np
 
-from .bodyspec import BodySpec
+from .bodyspec import BodySpec, scaled_gains
 from .model import BallSpec, Layout, as_rows, load_model
 from .result import PHASES
-from .bodyspec import scaled_gains
 from .skills import Command, WholeBody, load_gains
 
 CONTROL_EVERY = 4          # physics steps per controller tick

@@ -20,7 +20,7 @@ import numpy as np
 from . import controllers as ctl
 from .balance import Balance
 from .body import body_facts
-from .bodyspec import BodySpec
+from .bodyspec import BodySpec, scaled_gains
 from .command import Command
 from .feet import Feet
 from .gaze import Gaze
@@ -49,12 +49,12 @@ class WholeBody:
     stance, feet apart (gains.toml [stand] ready_abduction_deg), instead of the plain standing pose.
     Parts: ``feet``, ``balance``, ``stepping`` (its ``stepper`` machine also as ``stepper``),
     ``reaching`` and ``gaze``; ``facts`` the model's body.BodyFacts. ``body``: the bodyspec.BodySpec the
-    model was written for (``gains`` already scaled for it; None: the gains file's for the bundled body)."""
+    model was written for; ``gains`` are already scaled for it (None: the gains file's, scaled here)."""
 
     def __init__(self, model: mujoco.MjModel, layout: Layout, gains: dict | None = None, ready: bool = False,
                  body: BodySpec = BodySpec.bundled()):
         self.model, self.layout = model, layout
-        self.gains = gains or load_gains()
+        self.gains = gains or scaled_gains(load_gains(), body)
         self.facts = body_facts(model, body)
         self.kin = ctl.Kinematics(model, layout)
         self.servo = ctl.Servo(model, layout)

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from sim_core import realism
+from sim_core.gaze import EYES
 from sim_core.model import BODY_NAMES
+from sim_core.rotations import rotate
 
 FPS = 60.0
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
@@ -25,7 +27,7 @@ def take(seconds: float = 2.0, fps: float = FPS):
     for name, p in places.items():
         pos[:, BODY_NAMES.index(name)] = p
     quat = np.tile(IDENTITY, (n, len(BODY_NAMES), 1))
-    ball = np.tile([0.0, -5.0, 1.5 + realism.EYES[2]], (n, 1))
+    ball = np.tile([0.0, -5.0, 1.5 + EYES[2]], (n, 1))
     return times, pos, quat, ball
 
 
@@ -38,7 +40,7 @@ def test_rotate_agrees_with_mujoco():
     q = rng.normal(size=(5, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     v = rng.normal(size=(5, 3))
-    ours = realism.rotate(q, v)
+    ours = rotate(q, v)
     for i in range(5):
         theirs = np.zeros(3)
         mujoco.mju_rotVecQuat(theirs, v[i], q[i])
@@ -123,13 +125,13 @@ def test_gaze_error_is_the_angle_to_the_ball():
     times, pos, quat, ball = take()
     m = realism.take_measures(times, BODY_NAMES, pos, quat, ball, 1.5, "L")
     assert m["gaze_error_deg"] == pytest.approx(0.0, abs=1e-6)
-    eyes = pos[0, col("head")] + np.array(realism.EYES)
+    eyes = pos[0, col("head")] + np.array(EYES)
     ball[:] = eyes + np.array([5.0, -5.0, 0.0])                           # 45 degrees to the left
     m = realism.take_measures(times, BODY_NAMES, pos, quat, ball, 1.5, "L")
     assert m["gaze_error_deg"] == pytest.approx(45.0, abs=1e-6)
     turn = np.array([math.cos(math.pi / 8), 0.0, 0.0, math.sin(math.pi / 8)])   # the head turned 45 deg left
     quat[:, col("head")] = turn
-    eyes = pos[0, col("head")] + realism.rotate(turn[None], realism.EYES)[0]
+    eyes = pos[0, col("head")] + rotate(turn[None], EYES)[0]
     ball[:] = eyes + np.array([5.0, -5.0, 0.0])
     m = realism.take_measures(times, BODY_NAMES, pos, quat, ball, 1.5, "L")
     assert m["gaze_error_deg"] == pytest.approx(0.0, abs=1e-6)

@@ -15,6 +15,7 @@ import pytest
 
 from sim_core import controllers as ctl
 from sim_core import reachability
+from sim_core.body import STANDING_COM
 from sim_core.__main__ import main
 from sim_core.config import CatchConfig
 from sim_core.episode import Episode, simulate
@@ -246,7 +247,7 @@ def test_a_far_ball_is_planned_with_the_widest_lunge_and_a_lean(monkeypatch):
     far = ThrowSpec.aimed([1.0, -6, 1.6], [1.25, 0, 1.43], 1.4)     # 1.25 m to the left at shoulder height
     p = plan(far, CatchConfig())
     assert not p.declined and p.strategy == "left"
-    assert p.interception_com[0] == pytest.approx(max(planner.LUNGE_SHIFTS) + planner.STANDING_COM[0])
+    assert p.interception_com[0] == pytest.approx(max(planner.LUNGE_SHIFTS) + STANDING_COM[0])
     assert p.step[0] == "L" and p.step[1][0] > 0.7                  # the left foot steps out wide
     geo = planner.geometry()
     no_lean = dataclasses.replace(geo, lean_reach=geo.reach, walk_lateral=())   # without the lean it is out
@@ -260,7 +261,7 @@ def test_a_ball_out_of_lunging_reach_is_planned_as_a_walk_when_there_is_time():
     p = plan(far, CatchConfig())
     assert not p.declined and p.strategy == "left" and p.step is None
     assert 0.3 <= p.walk_to[0] <= 1.5 and p.interception_com[:2] == pytest.approx(p.walk_to)
-    walk = float(np.hypot(*(p.walk_to - planner.STANDING_COM[:2])))
+    walk = float(np.hypot(*(p.walk_to - STANDING_COM[:2])))
     timing = load_gains()["plan"]
     assert p.interception_time >= timing["walk_start"] + walk / timing["walk_speed"] - 1e-9
     soon = ThrowSpec.aimed([0.5, -6, 1.6], [1.8, -0.2, 1.4], 0.8)    # the same place, too soon to walk there

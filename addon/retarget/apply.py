@@ -2,8 +2,9 @@
 
 The rig's *catcher frame* (where the simulation runs, see ``catcher_frame``): origin on the rig's floor
 between its hips, Z up (world), +X towards the rig's left side, so the rig faces -Y; unit scale (or the
-scale of a Height the animator gave the rig, see ``catcher_frame``). The throw is read in that frame and the ball is drawn in it, so neither the rig's object transform (a Mixamo
-import's 90 degree turn and 0.01 scale, say) nor its bone rolls matter.
+scale of a Height the animator gave the rig, see ``catcher_frame``). The throw is read in that frame and
+the ball is drawn in it, so neither the rig's object transform (a Mixamo import's 90 degree turn and 0.01
+scale, say) nor its bone rolls matter.
 
 ``bake_retargeted_take`` computes the bone poses with ``solve.retarget`` (plain numpy), turns them into
 each mapped pose bone's local rotation with Blender's own evaluation of the rig, one body level at a time

@@ -107,7 +107,9 @@ def gaze_strip(path: Path, seed: int, index: int) -> dict:
     import matplotlib.pyplot as plt
     from sim_core.config import CatchConfig
     from sim_core.episode import simulate
-    from sim_core.realism import EYES, episode_measures, rotate
+    from sim_core.gaze import EYES
+    from sim_core.realism import episode_measures
+    from sim_core.rotations import rotate
     from sim_core.throws import TIERS, episode_seed, suite_throw
     st = suite_throw(seed, index, TIERS)
     r = simulate(st.throw, CatchConfig(fps=120.0), seed=episode_seed(seed, index))
