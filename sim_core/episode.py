@@ -21,7 +21,7 @@ from .config import CatchConfig
 from .gaze import Watch
 from .grasp import HOLD_WITHIN, Grasp
 from .model import BODY_NAMES, rest_frames
-from .planner import FixedSchedule, Give, Meet, Plan, hand_goal, next_phase, plan, replan, sides_of
+from .planner import FixedSchedule, Give, Meet, Plan, geometry, hand_goal, next_phase, plan, replan, sides_of
 from .policy import policy_schedule
 from .result import EpisodeResult
 from .reward import Arrival
@@ -352,17 +352,41 @@ def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float
 
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
               ) -> tuple[np.ndarray, np.ndarray]:
-    """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: on a minimum-jerk
-    path from the ready pose to the interception target of ``plan_`` over ``span`` s (gains.toml
+    """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: from the ready
+    pose to the interception target of ``plan_`` on a minimum-jerk schedule over ``span`` s (gains.toml
     [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
     is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
-    (3,) m: the COM now (``planner.hand_goal``)."""
-    ready = hand_goal("ready", side, plan_, com)
-    final = hand_goal("adapting", side, plan_, com)
+    (3,) m: the COM now (``planner.hand_goal``).
+
+    The palm swings about its shoulder (``swing``): its distance from the shoulder and its direction
+    change together, so the path never comes nearer the shoulder than its two ends. A straight path from
+    the ready pose in front of the chest to a ball above and beside the shoulder passes close by it, and
+    the elbow, whose target follows the palm's distance (``reaching.Reaching.elbow_for``), folds shut
+    and has to open again late."""
     tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
-    return ready + s * (final - ready), ds * (final - ready)
+    shoulder = (plan_.geometry or geometry()).shoulder[side]
+    point, rate = swing(hand_goal("ready", side, plan_, com), hand_goal("adapting", side, plan_, com), shoulder, s)
+    return point, ds * rate
+
+
+def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The point (3,) m a fraction ``s`` (0-1) of the way from ``start`` to ``end`` (3,) m about
+    ``centre`` (3,) m, its distance from the centre interpolated linearly and its direction along the great
+    circle, and its derivative d point / d s (3,) m."""
+    a, b = start - centre, end - centre
+    ra, rb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    ua, ub = a / ra, b / rb
+    angle = math.acos(min(max(float(ua @ ub), -1.0), 1.0))
+    r, dr = ra + s * (rb - ra), rb - ra
+    if angle < 1e-6:
+        u, du = ua + s * (ub - ua), ub - ua
+    else:
+        sin = math.sin(angle)
+        u = (math.sin((1.0 - s) * angle) * ua + math.sin(s * angle) * ub) / sin
+        du = angle * (-math.cos((1.0 - s) * angle) * ua + math.cos(s * angle) * ub) / sin
+    return centre + r * u, dr * u + r * du
 
 
 def at_least(give: Give, least: float) -> Give:

@@ -143,8 +143,8 @@ def test_a_basketball_is_never_caught_one_handed():
 
 def test_a_standing_catch_moves_its_hands_just_in_time():
     """A standing catch takes its palms from the ready pose to the interception target on a minimum-jerk
-    path ending gains.toml [transport] end s before the interception time: fastest half way, at rest at
-    both ends (episode.transport)."""
+    schedule ending gains.toml [transport] end s before the interception time: at rest at both ends,
+    fastest half way, swinging about the shoulder (episode.transport)."""
     from sim_core.episode import transport as move
     from sim_core.planner import hand_goal
     ep = Episode(THROW, CatchConfig(), seed=0)
@@ -153,14 +153,34 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     t_end = ep.plan.interception_time - end
     com = ep.data.subtree_com[ep.layout.pelvis]
     side = ep.sides[0]
+    shoulder = ep.plan.geometry.shoulder[side]
     ready, final = hand_goal("ready", side, ep.plan, com), hand_goal("adapting", side, ep.plan, com)
     start, v0 = move(t_end - span, side, ep.plan, com, span, end)
     done, v1 = move(t_end + 0.01, side, ep.plan, com, span, end)
-    mid, vmid = move(t_end - span / 2, side, ep.plan, com, span, end)
+    mid, _ = move(t_end - span / 2, side, ep.plan, com, span, end)
     assert start == pytest.approx(ready) and done == pytest.approx(final)
-    assert mid == pytest.approx(0.5 * (ready + final))
     assert np.allclose(v0, 0.0) and np.allclose(v1, 0.0)
-    assert vmid == pytest.approx(1.875 * (final - ready) / span)        # the minimum-jerk peak rate
+    ends = np.linalg.norm(ready - shoulder), np.linalg.norm(final - shoulder)
+    assert np.linalg.norm(mid - shoulder) == pytest.approx(0.5 * sum(ends))
+    speeds = [np.linalg.norm(move(t_end - span * (1 - f), side, ep.plan, com, span, end)[1])
+              for f in np.linspace(0.05, 0.95, 19)]
+    assert int(np.argmax(speeds)) in (8, 9, 10)                         # fastest about half way
+
+
+def test_transport_swings_about_the_shoulder_and_its_velocity_is_the_derivative():
+    """episode.swing: the distance from the centre goes linearly, the direction along the great circle,
+    and the rate it returns is the derivative of the point (checked by finite differences)."""
+    from sim_core.episode import swing
+    centre = np.array([0.2, 0.0, 1.4])
+    a, b = np.array([0.2, -0.3, 1.1]), np.array([0.6, 0.1, 1.8])
+    for s in (0.0, 0.3, 0.7, 1.0):
+        p, dp = swing(a, b, centre, s)
+        r = (1 - s) * np.linalg.norm(a - centre) + s * np.linalg.norm(b - centre)
+        assert np.linalg.norm(p - centre) == pytest.approx(r)
+        h = 1e-6
+        lo, hi = swing(a, b, centre, max(s - h, 0.0))[0], swing(a, b, centre, min(s + h, 1.0))[0]
+        assert dp == pytest.approx((hi - lo) / (min(s + h, 1.0) - max(s - h, 0.0)), abs=1e-5)
+    assert swing(a, b, centre, 1.0)[0] == pytest.approx(b)
 
 
 def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one():

@@ -172,11 +172,11 @@ def test_calibration_puts_the_best_quantile_into_the_file():
 
 
 def test_a_palm_that_meets_the_ball_has_arrived():
-    """Suite throw 2025/78 (reach tier): the palm never comes within ARRIVED (5 cm) of its target, yet it
+    """Suite throw 2025/18 (reach tier): the palm never comes within ARRIVED (5 cm) of its target, yet it
     meets the ball at the interception point. That is an arrival (at contact), not the -20000 of a ball
     that passed."""
-    st = suite_throw(2025, 78)
-    ep = Episode(st.throw, CatchConfig(), episode_seed(2025, 78))
+    st = suite_throw(2025, 18)
+    ep = Episode(st.throw, CatchConfig(), episode_seed(2025, 18))
     r = ep.run()
     assert r.outcome == "caught"
     assert ep.arrival.arrived is not None and ep.arrival.arrived[0] == (ep.meet.start if ep.meet else ep.contact_time)

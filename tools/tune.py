@@ -20,11 +20,18 @@ the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the 
 minus twice the falls, twice the mean distance (m) they run past it beyond 15 cm, five times the mean
 stance slip (m) beyond 1 cm and half the mean time (s) to come near; ``contact``: suite catches scored
 like ``catch`` minus 0.005 per newton of the median peak hand-ball force, so 1 % more catches is worth
-2 N more force.)
+2 N more force; ``timing``: suite catches scored like ``catch`` plus a tenth of the share of catches whose
+hand is fastest 0.15-0.35 s before contact, as people's is (rigs/human_ranges.toml), so 1 % more catches
+is worth 10 % more of them on time.)
 
-``--height H`` (repeatable) scores every trial on bodies of those heights (22 H^2 kg, the gains scaled for
-each by the rule of sim_core/bodyspec.py) and takes the mean of their scores, so the one gains file is
-tuned for all of them; without it, on the bundled body.
+    .venv/bin/python tools/tune.py --objective timing --tier reach --param transport.time=0.3:0.9 \\
+        --param transport.end=0:0.1 --height 1.55 --height 1.75 --height 1.95 --body rigs/bodies/rigify_metarig.toml \\
+        --trials 12 --n 60 --seed 1010 --jobs 2
+
+``--height H`` and ``--body FILE.toml`` (both repeatable) score every trial on bodies of those heights
+(22 H^2 kg) and on those measured bodies (the gains scaled for each by the rule of sim_core/bodyspec.py)
+and take the mean of their scores, so the one gains file is tuned for all of them; without either, on
+the bundled body.
 
 Re-run it after changing the character (rigs/catcher/*.xml, joints.toml). The search is seeded, so the
 same command gives the same choice.
@@ -53,6 +60,7 @@ from sim_core.throws import TIERS  # noqa: E402
 
 
 SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the 1 cm allowed)
+TIMING_WEIGHT = 0.1   # timing: score per share of catches whose hand peaks in people's time before contact
 OVERSHOOT_ALLOWED = 0.15  # m, mean distance a hurried walk may stray from its target after coming near it
 
 
@@ -100,6 +108,8 @@ def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> 
     rate -= slip_weight * max((summary.get("mean_stance_slip") or 0.0) - 0.01, 0.0)
     if objective == "contact":
         rate -= 0.005 * summary.get("median_peak_hand_force", 100.0)
+    if objective == "timing":
+        rate += TIMING_WEIGHT * summary["realism"]["peak_hand_speed_lead"]["share_in_human_range"]
     return rate, summary["mean_reward"] or -1e9
 
 
@@ -114,9 +124,10 @@ def run_trial(objective: str, a, tiers, gains: dict, body: BodySpec = BodySpec.b
     return evaluate(a.n, a.seed, tiers, config, gains=gains, jobs=a.jobs)
 
 
-def bodies_of(heights) -> list[BodySpec]:
-    """The bodies of ``--height`` (BMI 22), or the bundled one alone."""
-    return [BodySpec.from_height(h) for h in heights] if heights else [BodySpec.bundled()]
+def bodies_of(heights, files=None) -> list[BodySpec]:
+    """The bodies of ``--height`` (BMI 22) and of ``--body`` files, or the bundled one alone."""
+    bodies = [BodySpec.from_height(h) for h in heights or ()] + [BodySpec.from_toml(f) for f in files or ()]
+    return bodies or [BodySpec.bundled()]
 
 
 def write_values(path: Path, values: dict) -> None:
@@ -139,10 +150,11 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--objective", choices=("catch", "contact", "walk", "heading", "hurry"), default="catch",
+    p.add_argument("--objective", choices=("catch", "contact", "timing", "walk", "heading", "hurry"), default="catch",
                    help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away; "
                         "heading: the same walks ending at a random heading too; hurry: hurried walks "
-                        "to a catch's standing point 0.4-1.2 m aside; contact: catch, with softer catches scoring higher")
+                        "to a catch's standing point 0.4-1.2 m aside; contact: catch, with softer catches scoring higher; "
+                        "timing: catch, with hands that peak in people's time before contact scoring higher")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
@@ -155,6 +167,8 @@ def main(argv=None) -> int:
                    help="s each catch episode runs on after contact: longer holds count the falls that come after a catch")
     p.add_argument("--height", action="append", type=float,
                    help="score each trial on a body this tall (m, 22 H^2 kg; repeatable; default: the bundled body)")
+    p.add_argument("--body", action="append", type=Path, metavar="FILE.toml",
+                   help="score each trial on this measured body too (rigs/bodies/*.toml; repeatable)")
     p.add_argument("--write", action="store_true", help=f"write the best values into {GAINS_TOML}")
     a = p.parse_args(argv)
     params = [parse_param(t) for t in a.param]
@@ -164,7 +178,7 @@ def main(argv=None) -> int:
     current = {(s, k): _get(base, s, k) for s, k, _, _ in params}
     trials = [current] + [{(s, k): draw(rng, lo, hi) for s, k, lo, hi in params} for _ in range(a.trials)]
     best = None
-    bodies = bodies_of(a.height)
+    bodies = bodies_of(a.height, a.body)
     for i, values in enumerate(trials):
         summaries = [run_trial(a.objective, a, tiers, with_values(base, values), body) for body in bodies]
         scores = [score(s, a.objective, a.slip_weight) for s in summaries]
@@ -173,6 +187,8 @@ def main(argv=None) -> int:
                                       ("catch_rate", "success_rate", "near_rate", "fall_rate") if k in summaries[0]}}
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
         peak = f"peak {summary['median_peak_hand_force']:.1f} N  " if "median_peak_hand_force" in summary else ""
+        if a.objective == "timing":
+            peak += f"on time {np.mean([s['realism']['peak_hand_speed_lead']['share_in_human_range'] for s in summaries]):.2f}  "
         rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
         print(f"trial {i:3d} {'(current)' if i == 0 else '':9} success {rate:.3f} fall {summary['fall_rate']:.3f} "
               f"tie {sc[1]:9.3f}  {peak}{label}", file=sys.stderr, flush=True)
