@@ -20,11 +20,11 @@ the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the 
 minus twice the falls, twice the mean distance (m) they run past it beyond 15 cm, five times the mean
 stance slip (m) beyond 1 cm and half the mean time (s) to come near; ``contact``: suite catches scored
 like ``catch`` minus 0.005 per newton of the median peak hand-ball force, so 1 % more catches is worth
-2 N more force; ``timing``: suite catches scored like ``catch`` plus a tenth of the share of catches whose
-hand is fastest 0.15-0.35 s before contact, as people's is (rigs/human_ranges.toml), so 1 % more catches
-is worth 10 % more of them on time.)
+2 N more force; ``realism``: suite catches scored like ``catch`` plus a tenth of the mean over the realism measures of
+the share of catches inside people's range (sim_core/realism.py, rigs/human_ranges.toml), so 1 % more
+catches is worth 10 % more of them moving like a person.)
 
-    .venv/bin/python tools/tune.py --objective timing --tier reach --param transport.time=0.3:0.9 \\
+    .venv/bin/python tools/tune.py --objective realism --tier reach --param transport.time=0.3:0.9 \\
         --param transport.end=0:0.1 --height 1.55 --height 1.75 --height 1.95 --body rigs/bodies/rigify_metarig.toml \\
         --trials 12 --n 60 --seed 1010 --jobs 2
 
@@ -60,7 +60,7 @@ from sim_core.throws import TIERS  # noqa: E402
 
 
 SLIP_LIMIT = 0.009    # m, mean stance-foot slip a walk trial may have (0.1 cm under the 1 cm allowed)
-TIMING_WEIGHT = 0.1   # timing: score per share of catches whose hand peaks in people's time before contact
+REALISM_WEIGHT = 0.1  # realism: score per mean share of catches inside people's range
 OVERSHOOT_ALLOWED = 0.15  # m, mean distance a hurried walk may stray from its target after coming near it
 
 
@@ -108,9 +108,16 @@ def score(summary: dict, objective: str = "catch", slip_weight: float = 0.0) -> 
     rate -= slip_weight * max((summary.get("mean_stance_slip") or 0.0) - 0.01, 0.0)
     if objective == "contact":
         rate -= 0.005 * summary.get("median_peak_hand_force", 100.0)
-    if objective == "timing":
-        rate += TIMING_WEIGHT * summary["realism"]["peak_hand_speed_lead"]["share_in_human_range"]
+    if objective == "realism":
+        rate += REALISM_WEIGHT * human_share(summary)
     return rate, summary["mean_reward"] or -1e9
+
+
+def human_share(summary: dict) -> float:
+    """The mean over the realism measures of ``summary`` (an eval summary) of the share of catches inside
+    people's range (0-1)."""
+    shares = [v["share_in_human_range"] for v in summary["realism"].values() if isinstance(v, dict)]
+    return float(np.mean(shares)) if shares else 0.0
 
 
 def run_trial(objective: str, a, tiers, gains: dict, body: BodySpec = BodySpec.bundled()) -> dict:
@@ -150,11 +157,11 @@ def write_values(path: Path, values: dict) -> None:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--objective", choices=("catch", "contact", "timing", "walk", "heading", "hurry"), default="catch",
+    p.add_argument("--objective", choices=("catch", "contact", "realism", "walk", "heading", "hurry"), default="catch",
                    help="catch: suite throws (--tier); walk: walks to random targets 0.5-2.5 m away; "
                         "heading: the same walks ending at a random heading too; hurry: hurried walks "
                         "to a catch's standing point 0.4-1.2 m aside; contact: catch, with softer catches scoring higher; "
-                        "timing: catch, with hands that peak in people's time before contact scoring higher")
+                        "realism: catch, with catches that move like a person's scoring higher")
     p.add_argument("--param", action="append", required=True, help="section.key=low:high (repeatable)")
     p.add_argument("--tier", action="append", choices=TIERS)
     p.add_argument("--trials", type=int, default=20)
@@ -187,8 +194,8 @@ def main(argv=None) -> int:
                                       ("catch_rate", "success_rate", "near_rate", "fall_rate") if k in summaries[0]}}
         label = " ".join(f"{s}.{k}={v:.4g}" for (s, k), v in values.items())
         peak = f"peak {summary['median_peak_hand_force']:.1f} N  " if "median_peak_hand_force" in summary else ""
-        if a.objective == "timing":
-            peak += f"on time {np.mean([s['realism']['peak_hand_speed_lead']['share_in_human_range'] for s in summaries]):.2f}  "
+        if a.objective == "realism":
+            peak += f"human {np.mean([human_share(s) for s in summaries]):.3f}  "
         rate = summary.get("catch_rate", summary.get("success_rate", summary.get("near_rate")))
         print(f"trial {i:3d} {'(current)' if i == 0 else '':9} success {rate:.3f} fall {summary['fall_rate']:.3f} "
               f"tie {sc[1]:9.3f}  {peak}{label}", file=sys.stderr, flush=True)
