@@ -355,14 +355,14 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: from the ready
     pose to the interception target of ``plan_`` on a minimum-jerk schedule over ``span`` s (gains.toml
     [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
-    is fastest about 0.4 s before the ball arrives and gets there just in time, as people's does. ``com``
+    is fastest about 0.3 s before the ball arrives and gets there just in time, as people's does. ``com``
     (3,) m: the COM now (``planner.hand_goal``).
 
-    The palm swings about its shoulder (``swing``): its distance from the shoulder and its direction
-    change together, so the path never comes nearer the shoulder than its two ends. A straight path from
-    the ready pose in front of the chest to a ball above and beside the shoulder passes close by it, and
-    the elbow, whose target follows the palm's distance (``reaching.Reaching.elbow_for``), folds shut
-    and has to open again late."""
+    The palm swings about its shoulder as the body stands (``swing``, ``Geometry.shoulder``): its distance
+    from the shoulder and its direction change together, so the path never comes nearer the shoulder
+    than its two ends. A straight path from the ready pose in front of the chest to a ball above and
+    beside the shoulder passes close by it, and the elbow, whose target follows the palm's distance
+    (``reaching.Reaching.elbow_for``), folds shut and has to open again late."""
     tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
