@@ -81,7 +81,7 @@ class Balance:
         return np.array([kp * ex - kd * wx, kp * ey - kd * wy, (kp * ez - kd * wz) * yaw_scale])
 
     def clip_ankle(self, tau: np.ndarray, side: str, load: float) -> None:
-        """Keep the ankle torques of ``side`` in ``tau`` (29,) N m within what a sole carrying ``load`` N
+        """Keep the ankle torques of ``side`` in ``tau`` (31,) N m within what a sole carrying ``load`` N
         can give: the centre of pressure stays under the foot."""
         for j, reach in zip(self.ankle[side], self.feet.sole_reach):
             tau[j] = min(max(float(tau[j]), -load * reach), load * reach)
@@ -105,7 +105,7 @@ class Balance:
 
     def double_stance(self, data: mujoco.MjData, command, facing: float | None, height: float | None,
                       gait) -> np.ndarray:
-        """Leg torques (29,) of standing (thesis Fig. 3.6): a COM force through both legs, half each, with
+        """Leg torques (31,) of standing (thesis Fig. 3.6): a COM force through both legs, half each, with
         the foot as the base of each chain; each leg carries its share of the weight straight up at its
         hip; the pelvis kept upright, facing ``facing`` rad (None: 0), by a virtual torque the hips share
         (torque distribution, Eq. 3.8). The horizontal COM force is capped so the feet do not slide on the

@@ -1,6 +1,6 @@
 """Low-level controllers of thesis section 3: PD servos and Jacobian-transpose virtual forces.
 
-Every output is a vector of joint torques on the character's 29 hinges (N m, shape (29,), in the order
+Every output is a vector of joint torques on the character's 31 hinges (N m, shape (31,), in the order
 of ``Layout.hinges``). Nothing here touches the root's six degrees of freedom or applies an external force:
 a "virtual force" is only a way to compute hinge torques (tau = J^T F, thesis Eq. 3.2).
 
@@ -34,7 +34,7 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def hinge_mask(layout: Layout, hinges) -> np.ndarray:
-    """(29,) 1.0 on ``hinges`` (positions in the 29-hinge order), 0.0 elsewhere."""
+    """(31,) 1.0 on ``hinges`` (positions in the 31-hinge order), 0.0 elsewhere."""
     m = np.zeros(len(layout.hinges))
     m[hinges] = 1.0
     return m
@@ -43,10 +43,10 @@ def hinge_mask(layout: Layout, hinges) -> np.ndarray:
 class Kinematics:
     """The per-tick quantities the controllers need, read once from ``data`` after kinematics are current.
 
-    axis (29, 3) world hinge axes; anchor (29, 3) m hinge points; sub_mass (29,) kg of the subtree each
-    hinge moves; com (3,) m and com_vel (3,) m/s of the character; q, qd (29,) hinge angles rad, rates
+    axis (31, 3) world hinge axes; anchor (31, 3) m hinge points; sub_mass (31,) kg of the subtree each
+    hinge moves; com (3,) m and com_vel (3,) m/s of the character; q, qd (31,) hinge angles rad, rates
     rad/s. Lever matrices, so that a torque is one product with a force F (3,) N:
-    lever_com (29, 3) = w_j x (c - a_j) and lever_sub (29, 3) = w_j x (c_s - a_j), giving
+    lever_com (31, 3) = w_j x (c - a_j) and lever_sub (31, 3) = w_j x (c_s - a_j), giving
     w_j . ((c - a_j) x F) = lever_com[j] . F.
     """
 
@@ -56,7 +56,7 @@ class Kinematics:
         self.sub_share = self.sub_mass / layout.mass
         self.gravity = model.opt.gravity.copy()          # (3,) m/s^2
         # Flat indices that gather, from an (n, 3) array of MuJoCo's, rows of the hinges as the columns
-        # of a (6, 29) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
+        # of a (6, 31) array [x y z x y z]: its row windows 1:4 and 2:5 are the components rotated by one
         # and by two, so a cross product is two products and a difference of contiguous rows.
         self.jnt6 = rows6(layout.jnt)
         # the whole-body COM (the pelvis's subtree COM) for every hinge, then each hinge's subtree COM
@@ -91,7 +91,7 @@ class Kinematics:
         return self
 
     def levers(self, point: np.ndarray) -> np.ndarray:
-        """Lever rows (29, 3) w_j x (p - a_j) for a point ``point`` (3,) m, so that
+        """Lever rows (31, 3) w_j x (p - a_j) for a point ``point`` (3,) m, so that
         w_j . ((p - a_j) x F) = levers[j] . F."""
         point6 = self._point6
         point6[:3, 0] = point
@@ -99,8 +99,8 @@ class Kinematics:
         return self.levers6(point6)
 
     def levers6(self, points6: np.ndarray) -> np.ndarray:
-        """Lever rows (29, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 29) m, rows
-        [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 29) gives k of them. The same
+        """Lever rows (31, 3) w_j x (p_j - a_j) for points p_j given as ``points6`` (6, 31) m, rows
+        [x y z x y z] (see ``rows6``), or (6, 1) for one point; (k, 6, 31) gives k of them. The same
         numbers as ``cross_rows``, and the same (column-major) layout, so that matrix products with them
         round the same way."""
         rel = points6 - self._anchor6
@@ -110,8 +110,8 @@ class Kinematics:
         return (self._axis_1 * rel[2:5] - self._axis_2 * rel[1:4]).T
 
     def lever_z(self, points_xy: np.ndarray) -> np.ndarray:
-        """The z column (29,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``
-        (2, 29) m: w_j . ((p_j - a_j) x z), the torque per newton of a vertical force at p_j."""
+        """The z column (31,) of ``levers6`` for points p_j given by their x and y rows ``points_xy``
+        (2, 31) m: w_j . ((p_j - a_j) x z), the torque per newton of a vertical force at p_j."""
         rx, ry = points_xy - self._anchor6[:2]
         return self._axis6[0] * ry - self._axis6[1] * rx
 
@@ -168,7 +168,7 @@ def orientation_error(q_target: np.ndarray, q: np.ndarray) -> np.ndarray:
 class Servo:
     """Writes PD targets, gains and feed-forward torques into the character's actuators.
 
-    kp (29,) N m/rad and kd (29,) N m s/rad; ``command(q_des, tau_ff)`` sets each actuator so that its
+    kp (31,) N m/rad and kd (31,) N m s/rad; ``command(q_des, tau_ff)`` sets each actuator so that its
     force is kp (q_des - q) - kd qdot + tau_ff, clamped to the hinge's torque limit by MuJoCo.
     """
 
@@ -178,7 +178,7 @@ class Servo:
         self.kd = np.ones(len(layout.hinges))
 
     def set_gains(self, kp: np.ndarray, kd: np.ndarray) -> None:
-        """Install per-hinge gains (29,) into the model's actuators (kp > 0 required)."""
+        """Install per-hinge gains (31,) into the model's actuators (kp > 0 required)."""
         act = self.layout.act
         self.kp, self.kd = np.asarray(kp, float).copy(), np.asarray(kd, float).copy()
         self.model.actuator_gainprm[act, 0] = self.kp

@@ -195,11 +195,11 @@ def _compiled_model(ball: BallSpec, body: BodySpec = BodySpec.bundled()) -> mujo
 class Layout:
     """Named index arrays into a model of the catcher, computed once per model.
 
-    Attributes (numpy int arrays unless said): ``hinges`` tuple of the 29 hinge names in model order;
+    Attributes (numpy int arrays unless said): ``hinges`` tuple of the 31 hinge names in model order;
     ``jnt`` joint ids, ``dof`` dof addresses, ``qpos`` qpos addresses, ``act`` actuator ids of those
-    hinges (all shape (29,)); ``jnt_body`` the body each hinge moves (29,); ``bodies`` ids of
-    BODY_NAMES (15,); ``torque_limit`` N m (29,); ``mass`` kg of the whole character.
-    Groups map a name to positions in the 29-hinge order: ``leg[side]``, ``arm[side]``, ``hip[side]``,
+    hinges (all shape (31,)); ``jnt_body`` the body each hinge moves (31,); ``bodies`` ids of
+    BODY_NAMES (15,); ``torque_limit`` N m (31,); ``mass`` kg of the whole character.
+    Groups map a name to positions in the 31-hinge order: ``leg[side]``, ``arm[side]``, ``hip[side]``,
     ``knee[side]``, ``ankle[side]``, ``waist``, ``neck``.
     ``jnt_rows``, ``qpos_rows``, ``dof_rows``, ``act_rows``: the same index sets as slices when they are
     contiguous (they are in the bundled model), so that the per-tick reads are views, not gathers.
@@ -252,7 +252,7 @@ class Layout:
         return self._body_ids[name]
 
     def index(self, hinge: str) -> int:
-        """Position of a hinge name in the 29-hinge order."""
+        """Position of a hinge name in the 31-hinge order."""
         return self.hinges.index(hinge)
 
 

@@ -43,7 +43,7 @@ class Reaching:
         self.twist = {s: ctl.hinge_mask(layout, np.setdiff1d(layout.arm[s], self.arm_free[s])) for s in SIDES}
 
     def add_reach(self, data: mujoco.MjData, side: str, hand, q_des: np.ndarray, tau: np.ndarray) -> None:
-        """Add to ``tau`` (29,) N m the torques of one reaching hand (a command.HandTarget): its virtual
+        """Add to ``tau`` (31,) N m the torques of one reaching hand (a command.HandTarget): its virtual
         palm force through the arm and a share through the waist, then the palm-turning torque. The hand
         force alone moves the arm's free hinges and the waist (their PD targets in ``q_des`` follow them,
         so the body leans into a far reach instead of its waist spring holding it upright); arm twist and
@@ -82,7 +82,7 @@ class Reaching:
         return -(math.pi - math.acos(c))
 
     def torso_clearance(self, data: mujoco.MjData, side: str) -> np.ndarray:
-        """Torques (29,) N m on the shoulder and elbow of ``side`` from a virtual force pushing the forearm
+        """Torques (31,) N m on the shoulder and elbow of ``side`` from a virtual force pushing the forearm
         off the chest: where the forearm capsule comes within ``[reach] clear_margin`` m of the torso box
         (its nearest of five points from elbow to wrist), a force of ``clear_kp`` N/m times the shortfall
         pushes that point straight away from the box. The hand force steers only the palm, and a palm

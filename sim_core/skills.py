@@ -98,7 +98,7 @@ class WholeBody:
         self.feet.track_slip(data, self.stepper, planted, slips)
 
     def step(self, data: mujoco.MjData, command: Command) -> np.ndarray:
-        """Compute and write actuator controls for this tick; returns the feed-forward torques (29,) N m.
+        """Compute and write actuator controls for this tick; returns the feed-forward torques (31,) N m.
 
         The same torques as summing controllers.anti_gravity, com_force, world_torque and point_force
         over the legs, hips and arms (tests check this), batched into a few matrix products.
@@ -131,7 +131,7 @@ class WholeBody:
 
 
 def standing_pose(layout: Layout, knee_bend_deg: float, abduction_deg: float = 0.0) -> np.ndarray:
-    """Hinge angles (29,) rad of the standing pose: upright, knees slightly bent, feet flat, arms down;
+    """Hinge angles (31,) rad of the standing pose: upright, knees slightly bent, feet flat, arms down;
     each hip abducted by ``abduction_deg`` (the feet apart, a wider, readier stance)."""
     q = np.zeros(len(layout.hinges))
     a = np.radians(knee_bend_deg)

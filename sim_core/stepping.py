@@ -137,7 +137,7 @@ class Stepping:
         return walking
 
     def single_stance(self, data: mujoco.MjData, walking: dict, q_des: np.ndarray) -> np.ndarray:
-        """Leg torques (29,) while one foot swings (thesis Fig. 3.5); writes the legs' PD targets into
+        """Leg torques (31,) while one foot swings (thesis Fig. 3.5); writes the legs' PD targets into
         ``q_des``. Swing leg: foot placement, swing path, IK. Stance leg: COM force with the foot as the
         base, the weight at the stance hip, and the pelvis torque on the stance hip (Eq. 3.8)."""
         kin, L, st, gait, g = self.kin, self.layout, self.stepper, self.gait, self.balance.g

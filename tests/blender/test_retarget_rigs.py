@@ -20,8 +20,9 @@ import pytest
 from conftest import ADDON_MODULE
 from channels import action_fcurves
 
-HAND_TOLERANCE = 0.05   # m, ball centre to the hand bone
-HOLD_SLACK = 0.02       # m, how much farther it may get while held: the grasp weld gives about 2.7 cm
+HAND_TO_SURFACE = 0.03  # m, the ball's surface to the nearest bone of the catching hand (the hand bone or
+                        # one of its fingers) at the catch frame
+HOLD_SLACK = 0.035      # m, how much farther it may get while held: the grasp weld gives up to about 3 cm
                         # during the catch's give (docs/results.md, the force at contact)
 FOOT_SLIDE = 0.02       # m, horizontal travel of a planted ankle
 
@@ -97,6 +98,21 @@ def sample(context, take, bones) -> dict:
     return {k: np.array(v) for k, v in out.items()}
 
 
+def hand_chain(armature, bone) -> list:
+    """``bone`` and the bones below it that deform (the palm, fingers and thumb), or all of them on a rig
+    whose hand bones do not deform (a BVH import's)."""
+    root = armature.data.bones[bone]
+    chain = [root, *root.children_recursive]
+    deform = [b.name for b in chain if b.use_deform]
+    return deform if bone in deform else [b.name for b in chain]
+
+
+def hand_gap(samples: dict, k: int, bones: list, radius: float) -> tuple:
+    """(m, bone): the gap from the ball's surface to the nearest of ``bones`` at sample ``k`` of
+    ``samples`` (``sample``), for a ball of ``radius`` m."""
+    return min((segment_distance(samples["ball"][k], *samples[b][k]) - radius, b) for b in bones)
+
+
 def check_take(context, take, *, hand_bones, foot_bones, mapped):
     info = take["info"]
     assert info["outcome"] == "caught", info
@@ -120,15 +136,16 @@ def check_take(context, take, *, hand_bones, foot_bones, mapped):
     keyed_bones = {p.split('"')[1] for p, _ in paths if p.startswith("pose.bones")}
     assert set(mapped.values()) <= keyed_bones
 
-    s = sample(context, take, list(hand_bones.values()) + list(foot_bones))
-    f = info["catch_frame"] - take["frames"].start
     side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
-    hand = hand_bones[side]
-    d = segment_distance(s["ball"][f], *s[hand][f])
-    assert d <= HAND_TOLERANCE, f"ball {d * 100:.1f} cm from {hand} at the catch frame"
+    hand = hand_chain(take["armature"], hand_bones[side])
+    s = sample(context, take, hand + list(foot_bones))
+    f = info["catch_frame"] - take["frames"].start
+    radius = info["throw"]["ball"]["radius"]
+    gap, bone = hand_gap(s, f, hand, radius)
+    assert gap <= HAND_TO_SURFACE, f"the ball's surface {gap * 100:.1f} cm from {bone} at the catch frame"
     # held: the ball stays in the hand after the catch
-    after = [segment_distance(s["ball"][k], *s[hand][k]) for k in range(f, n)]
-    assert max(after) <= HAND_TOLERANCE + HOLD_SLACK
+    after = [hand_gap(s, k, hand, radius)[0] for k in range(f, n)]
+    assert max(after) <= HAND_TO_SURFACE + HOLD_SLACK
     for foot in foot_bones:
         heads = s[foot][:, 0]
         slide = np.max(np.linalg.norm(heads[:, :2] - heads[0, :2], axis=1))
@@ -422,9 +439,10 @@ def test_step_tier_catch_keeps_stance_feet_planted(bpy_session, catch_addon):
         pytest.skip(f"the simulation did not catch this step-tier throw ({result.outcome})")
     take = apply.bake_retargeted_take(rig, result, bones, preset_key=key, properties=props)
     feet = {"foot.L": "mixamorig:LeftFoot", "foot.R": "mixamorig:RightFoot"}
+    hand = hand_chain(rig, {"left": "mixamorig:LeftHand"}.get(result.strategy, "mixamorig:RightHand"))
     s = sample(context, {"armature": rig, "ball": take.ball,
                          "frames": range(take.frame_start, take.frame_end + 1)},
-               list(feet.values()) + ["mixamorig:RightHand", "mixamorig:LeftHand"])
+               list(feet.values()) + hand)
     names = list(result.body_names)
     stepped = False
     for body, bone in feet.items():
@@ -440,8 +458,8 @@ def test_step_tier_catch_keeps_stance_feet_planted(bpy_session, catch_addon):
                 f"{bone} slides {slide * 100:.1f} cm in stance frames {a}-{b} (the simulated foot {own * 100:.1f} cm)"
     assert stepped, "expected a step for a throw 1 m to the side"
     f = take.catch_frame - take.frame_start
-    hand = {"left": "mixamorig:LeftHand", "right": "mixamorig:RightHand"}.get(result.strategy, "mixamorig:RightHand")
-    assert segment_distance(s["ball"][f], *s[hand][f]) <= HAND_TOLERANCE
+    gap, bone = hand_gap(s, f, hand, throw.ball.radius)
+    assert gap <= HAND_TO_SURFACE, f"the ball's surface {gap * 100:.1f} cm from {bone} at the catch frame"
 
 
 def deform_only_rig(bpy, context, rig, name="RigifyDeform"):

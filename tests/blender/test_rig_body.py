@@ -18,11 +18,9 @@ import importlib
 import numpy as np
 import pytest
 from conftest import ADDON_MODULE
-from test_retarget_rigs import (append_rig, generate_on, mixamo_armature, place_throw, rigify_blend,  # noqa: F401
-                                sample, segment_distance, snapshot)
+from test_retarget_rigs import (HAND_TO_SURFACE, append_rig, generate_on, hand_chain, hand_gap,  # noqa: F401
+                                mixamo_armature, place_throw, rigify_blend, sample, snapshot)
 
-HAND_TO_SURFACE = 0.03    # m, the nearest DEF bone of the catching hand (hand, palm, fingers) to the ball's
-                          # surface at the catch frame
 HEIGHT_TOLERANCE = 0.02   # m, the recorded body's height to the rig's own
 RIGIFY_HEIGHT = 1.983     # m, the human metarig's standing height as measured (head top above the hips,
                           # legs along their bones, ankle above the heel pivot)
@@ -77,12 +75,10 @@ def test_sized_rigify_rig_catches_with_its_own_body(bpy_session, sized_take):
     assert info["retarget"]["root_scale"] == pytest.approx(1.0, abs=0.02)    # the body's legs are the rig's
     side = {"left": "L", "right": "R"}.get(info["strategy"], "R")
     rig = sized_take["armature"]
-    hand = [b.name for b in [rig.data.bones[f"DEF-hand.{side}"], *rig.data.bones[f"DEF-hand.{side}"].children_recursive]
-            if b.use_deform]                     # DEF-hand and its palm, finger and thumb bones
+    hand = hand_chain(rig, f"DEF-hand.{side}")       # DEF-hand and its palm, finger and thumb bones
     s = sample(bpy_session.context, sized_take, hand)
     f = info["catch_frame"] - sized_take["frames"].start
-    radius = info["throw"]["ball"]["radius"]
-    gap, bone = min((segment_distance(s["ball"][f], *s[b][f]) - radius, b) for b in hand)
+    gap, bone = hand_gap(s, f, hand, info["throw"]["ball"]["radius"])
     assert gap <= HAND_TO_SURFACE, f"{bone}, the nearest hand bone, {gap * 100:.1f} cm from the ball's surface"
 
 
