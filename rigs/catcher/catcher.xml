@@ -21,8 +21,8 @@
   This is the bundled body and the template of every other: sim_core/model.py scales it segment by segment
   for a sim_core.bodyspec.BodySpec of another height, mass or proportions (docs/method.md).
 
-  Joints are groups of hinges named <joint>_<axis> (for example hip.L_x); the wrist's _z hinge is the
-  forearm's twist (pronation and supination), placed at the wrist. Their ranges, torque limits and
+  Joints are groups of hinges named <joint>_<axis> (for example hip.L_x); the wrist's _z hinge, first in
+  the hand, is the forearm's twist (pronation and supination). Their ranges, torque limits and
   actuators are not written here: sim_core/model.py adds them from joints.toml, the single table keyed by
   joint name. Self-collision is on only for the contact pairs at the end: the two legs against each other
   (without it a hurried sidestep sets one foot through the other; docs/results.md), and
@@ -73,9 +73,9 @@
             <joint name="elbow.L_x" axis="1 0 0"/>
             <geom name="forearm.L" type="capsule" fromto="0 0 0 0 0 -0.2555" size="0.038" mass="1.12"/>
             <body name="hand.L" pos="0 0 -0.2555">
+              <joint name="wrist.L_z" axis="0 0 1"/>
               <joint name="wrist.L_x" axis="1 0 0"/>
               <joint name="wrist.L_y" axis="0 1 0"/>
-              <joint name="wrist.L_z" axis="0 0 1"/>
               <geom name="hand.L" type="box" size="0.025 0.05 0.09" pos="0 0 -0.09" mass="0.42"/>
               <site name="palm.L" pos="0 0 -0.08" size="0.02"/>
             </body>
@@ -91,9 +91,9 @@
             <joint name="elbow.R_x" axis="1 0 0"/>
             <geom name="forearm.R" type="capsule" fromto="0 0 0 0 0 -0.2555" size="0.038" mass="1.12"/>
             <body name="hand.R" pos="0 0 -0.2555">
+              <joint name="wrist.R_z" axis="0 0 1"/>
               <joint name="wrist.R_x" axis="1 0 0"/>
               <joint name="wrist.R_y" axis="0 1 0"/>
-              <joint name="wrist.R_z" axis="0 0 1"/>
               <geom name="hand.R" type="box" size="0.025 0.05 0.09" pos="0 0 -0.09" mass="0.42"/>
               <site name="palm.R" pos="0 0 -0.08" size="0.02"/>
             </body>
