@@ -332,7 +332,8 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     # (median) and 7 cm on its fastest step; over the walk tier 2.3-2.4 cm (median), 90 % under 8 cm
     assert d["steps"] >= 2 and np.median(episode.sim.slips) < 0.03 and max(episode.sim.slips) < 0.15    # m
     pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
-    assert pelvis[-1, 0] - pelvis[0, 0] > 0.6                       # it walked toward the ball
+    at_catch = int(np.searchsorted(r.times, r.catch_time))
+    assert pelvis[at_catch, 0] - pelvis[0, 0] > 0.6                 # it walked toward the ball
 
 
 def test_a_walking_catch_stops_where_its_momentum_takes_it():
