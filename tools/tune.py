@@ -20,9 +20,9 @@ the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the 
 minus twice the falls, twice the mean distance (m) they run past it beyond 15 cm, five times the mean
 stance slip (m) beyond 1 cm and half the mean time (s) to come near; ``contact``: suite catches scored
 like ``catch`` minus 0.005 per newton of the median peak hand-ball force, so 1 % more catches is worth
-2 N more force; ``realism``: suite catches scored like ``catch`` plus a tenth of the mean over the realism measures of
-the share of catches inside people's range (sim_core/realism.py, rigs/human_ranges.toml), so 1 % more
-catches is worth 10 % more of them moving like a person.)
+2 N more force; ``realism``: suite catches scored like ``catch`` plus a tenth of the mean over the
+realism measures of the share of catches inside people's range (sim_core/realism.py,
+rigs/human_ranges.toml), so 1 % more catches is worth 10 % more of them moving like a person.)
 
     .venv/bin/python tools/tune.py --objective realism --tier reach --param transport.time=0.3:0.9 \\
         --param transport.end=0:0.1 --height 1.55 --height 1.75 --height 1.95 --body rigs/bodies/rigify_metarig.toml \\
