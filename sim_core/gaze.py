@@ -1,11 +1,12 @@
 """Gaze: the neck turns the head toward the ball, as people track a ball from the release to the hands.
 
 ``Watch.point`` says what a catcher looks at when (the thrower's hand, the ball from the visual reaction
-on, the catch point from contact on); ``Gaze.targets(data, look_at)`` gives the neck's two hinge
-angles (neck_x, neck_z) rad that point the head's forward axis (its -Y: the catcher faces -Y at rest) from the eyes at a point, within the joints'
-ranges (rigs/catcher/joints.toml); ``skills.WholeBody`` makes them the neck's PD targets, so the head
-turns by the neck's joint torques only. The neck's servo lags its target by about kd / kp s (gains.toml
-[pd] "neck"), so the head aims at where the ball will be that much later.
+on, the catch point from contact on); ``Gaze.targets(data, look_at)`` gives the neck's two hinge angles
+(neck_x, neck_z) rad that point the head's forward axis (its -Y: the catcher faces -Y at rest) from the
+eyes at a point, within the joints' ranges (rigs/catcher/joints.toml); ``skills.WholeBody`` makes them
+the neck's PD targets, so the head turns by the neck's joint torques only. The neck's servo lags its
+target by about kd / kp s (gains.toml [pd] "neck"), so the head aims at where the ball will be that much
+later.
 
 The head hangs from the torso by neck_x (about the torso's X) and then neck_z (about the head's Z), so
 in the torso frame its forward axis is (sin z, -cos x cos z, -sin x cos z): a direction (dx, dy, dz)

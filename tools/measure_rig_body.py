@@ -35,36 +35,39 @@ import bpy_bootstrap  # noqa: E402  (tools/bpy_bootstrap.py, before bpy)
 
 ROOT = Path(bpy_bootstrap.REPO_ROOT)
 PKG = bpy_bootstrap.ADDON_MODULE
+sys.path.insert(0, str(ROOT / "tests" / "blender"))      # the test rigs and geometry of test_retarget_rigs
 
 
 def mixamo_rig(bpy):
     """The Mixamo test rig of tests/blender/test_retarget_rigs.py, in a fresh empty file."""
-    sys.path.insert(0, str(ROOT / "tests" / "blender"))
     from test_retarget_rigs import mixamo_armature
 
     bpy.ops.wm.read_homefile(use_empty=True)
     return mixamo_armature(bpy.context, prefix="mixamorig1:")
 
 
-def measured_body(rig):
-    """(preset key, BodySpec) of ``rig`` through the add-on's bone map and measuring function."""
+def rig_measure(rig):
+    """(preset key, measure.RigMeasure) of ``rig`` through the add-on's bone map and measuring function."""
     apply = importlib.import_module(PKG + ".addon.retarget.apply")
     measure = importlib.import_module(PKG + ".addon.retarget.measure")
     rig_map = importlib.import_module(PKG + ".addon.retarget.rig_map")
     key, bones, _ = rig_map.resolve(rig)
-    return key, measure.body_spec(measure.measure(apply.rig_points(rig, bones)))
+    return key, measure.measure(apply.rig_points(rig, bones))
 
 
-def _segment_distance(p, a, b) -> float:
-    ab = b - a
-    u = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + u * ab)))
+def measured_body(rig):
+    """(preset key, BodySpec) of ``rig`` (``rig_measure``; mass by BMI 22)."""
+    measure = importlib.import_module(PKG + ".addon.retarget.measure")
+    key, measured = rig_measure(rig)
+    return key, measure.body_spec(measured)
 
 
 def hand_gap(context, rig, take, info) -> float:
     """m from the catching hand to the ball's surface at the catch frame: the nearest of the hand's
     deform bones (the mapped hand bone's wrist group, palm and fingers included), head-tail segments; for
     a catch with both hands the farther of the two."""
+    from test_retarget_rigs import segment_distance
+
     apply = importlib.import_module(PKG + ".addon.retarget.apply")
     context.scene.frame_set(take.catch_frame)
     sides = {"left": ("L",), "right": ("R",)}.get(info["strategy"], ("L", "R"))
@@ -76,7 +79,7 @@ def hand_gap(context, rig, take, info) -> float:
         for bone in apply._bones_at(rig, info["retarget"]["bones"][f"hand.{side}"], deform=True):
             pb = rig.pose.bones[bone.name]
             head, tail = (np.array(list(mw @ p)) for p in (pb.head, pb.tail))
-            near.append(_segment_distance(ball, head, tail))
+            near.append(segment_distance(ball, head, tail))
         gaps.append(min(near))
     return max(gaps) - float(info["throw"]["ball"]["radius"])
 
@@ -111,11 +114,7 @@ def bake_suite(bpy, rig, *, takes: int, seed: int, tier: str) -> dict:
 
 def scaled(rig, height: float):
     """``rig`` scaled (object scale) to stand ``height`` m tall by the add-on's measure."""
-    apply = importlib.import_module(PKG + ".addon.retarget.apply")
-    measure = importlib.import_module(PKG + ".addon.retarget.measure")
-    rig_map = importlib.import_module(PKG + ".addon.retarget.rig_map")
-    _, bones, _ = rig_map.resolve(rig)
-    k = height / measure.measure(apply.rig_points(rig, bones)).height
+    k = height / rig_measure(rig)[1].height
     rig.scale = (k, k, k)
     return rig
 

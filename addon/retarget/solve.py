@@ -23,9 +23,10 @@ in the plane of the rotated chain; foot and hand keep their world rotation):
 - catching hand(s): from the start of the reaching phase to the catch the wrist blends from its rotated
   position to the catcher's wrist shifted towards the ball by one minus the hand-length ratio
   (``RetargetOptions.hand_ratio``), so the ball sits in the rig's hand where it sat in the catcher's.
-  When the catch was simulated with another body than the rig's own (``RetargetOptions.reach_assist``) and the rig's arm is too short for that goal, the torso
-  leans towards it about the waist first (at most 30 degrees, ``reach_assist``): that lean is kinematic,
-  so a body built from the rig (``measure``) is retargeted without it. A missed ball is not chased.
+  When the catch was simulated with another body than the rig's own and the rig's arm is too short for
+  that goal, the torso leans towards it about the waist first (at most 30 degrees,
+  ``RetargetOptions.reach_assist``): that lean is kinematic, so a body built from the rig (``measure``)
+  is retargeted without it. A missed ball is not chased.
 """
 
 from __future__ import annotations

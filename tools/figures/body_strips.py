@@ -113,11 +113,7 @@ def main(argv=None) -> int:
     stage.caption.location = (-0.46 * view * width / height, 0.42 * view, -1.0)
     render.ball_trail(scene, unit, result, end_frame=result.catch_frame)
 
-    start = scene.frame_start
-    catch = info["catch_frame"]
-    reach = start + int(round(next(p["start"] for p in result.phases if p["phase"] == "reaching") * result.fps))
-    frames = [start, reach, (reach + catch) // 2, catch, min(catch + 12, scene.frame_end)]
-    labels = {start: "throw", reach: "reaching", catch: "catch"}
+    frames, labels = retargeting.strip_frames(scene, result, info["catch_frame"])
     body = info["body"]
     tmp = Path(tempfile.mkdtemp(prefix="catch_motion_strip_"))
     paths = render.render_frames(
@@ -126,7 +122,7 @@ def main(argv=None) -> int:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     render.strip_image(paths, args.out)
     print(json.dumps({"take": info["take"], "outcome": info["outcome"], "strategy": info["strategy"],
-                      "catch_frame": catch, "frames": frames, "body_height": body["height"],
+                      "catch_frame": info["catch_frame"], "frames": frames, "body_height": body["height"],
                       "body_mass": body["mass"], "max_lean_deg": info["retarget"]["max_lean_deg"],
                       "arrival": [round(float(v), 3) for v in arrival], "out": args.out}))
     return 0

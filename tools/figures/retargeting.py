@@ -108,6 +108,17 @@ def mannequin(bpy, rig):
     return obj
 
 
+def strip_frames(scene, result, catch: int, before_catch: tuple = ()) -> tuple[list, dict]:
+    """(frames, labels) of a strip: the first frame, the start of the reaching phase, half way from there
+    to ``catch`` (the catch frame), the frames ``before_catch`` frames before it, the catch, and 12 frames
+    on; labels name the throw, the reach and the catch."""
+    start = scene.frame_start
+    reach = start + int(round(next(p["start"] for p in result.phases if p["phase"] == "reaching") * result.fps))
+    frames = [start, reach, (reach + catch) // 2, *(catch - k for k in before_catch), catch,
+              min(catch + 12, scene.frame_end)]
+    return frames, {start: "throw", reach: "reaching", catch: "catch"}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "img" / "retarget_rigify_strip.png"))
@@ -161,18 +172,14 @@ def main(argv=None) -> int:
     stage.caption.location = (-0.46 * view * width / height, 0.42 * view, -1.0)
     render.ball_trail(scene, unit, result, end_frame=result.catch_frame)
 
-    start = scene.frame_start
-    catch = info["catch_frame"]
-    reach = start + int(round(next(p["start"] for p in result.phases if p["phase"] == "reaching") * result.fps))
-    frames = [start, reach, (reach + catch) // 2, catch - 3, catch, min(catch + 12, scene.frame_end)]
-    labels = {start: "throw", reach: "reaching", catch: "catch"}
+    frames, labels = strip_frames(scene, result, info["catch_frame"], before_catch=(3,))
     tmp = Path(tempfile.mkdtemp(prefix="catch_motion_strip_"))
     paths = render.render_frames(scene, frames, tmp, stage=stage,
                                  caption=lambda f: f"frame {f}" + (f"  {labels[f]}" if f in labels else ""))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     render.strip_image(paths, args.out)
     print(json.dumps({"take": info["take"], "outcome": info["outcome"], "strategy": info["strategy"],
-                      "catch_frame": catch, "frames": frames, "root_scale": scale, "out": args.out}))
+                      "catch_frame": info["catch_frame"], "frames": frames, "root_scale": scale, "out": args.out}))
     return 0
 
 
