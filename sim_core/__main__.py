@@ -26,7 +26,7 @@ from .model import BallSpec, load_model
 from .fingerprint import check as check_fingerprint, stale_message
 from .policy import DEFAULT_POLICY, load_policy
 from .throws import TIERS, ThrowSpec
-from .walking import LONGEST, evaluate_walks, push_survey, walk_to
+from .walking import LONGEST, MODES, evaluate_walks, push_survey, walk_to
 
 MAX_JOBS = 64   # worker processes of eval and walk --random
 
@@ -180,6 +180,9 @@ def add_walk(sub) -> None:
     w = sub.add_parser("walk", help="walk to a point and stand")
     w.add_argument("--to", nargs=2, type=finite_number, metavar=("X", "Y"), help="COM target, m")
     w.add_argument("--heading", type=finite_number, help="facing at the end, degrees (0 faces -Y)")
+    w.add_argument("--mode", choices=sorted(MODES), default="walk",
+                   help="travel mode: walk (the plain gait) or hurry (the hurried gait of a catcher on its way to "
+                        "the ball, from its ready stance)")
     w.add_argument("--random", type=whole_number(1), help="evaluate N random targets 0.5-2.5 m away instead")
     w.add_argument("--with-heading", action="store_true", help="with --random: ask for random headings too")
     w.add_argument("--episodes", action="store_true", help="with --random: list every walk")
@@ -196,18 +199,19 @@ def cmd_walk(a) -> tuple[dict, int]:
     if a.random is not None:
         if a.to is not None or a.heading is not None or a.out:
             raise UsageError("give --to X Y (with --heading, --out) or --random N (with --with-heading), not both")
-        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading, jobs=a.jobs, body=body)
+        out = evaluate_walks(a.random, a.seed, with_heading=a.with_heading, jobs=a.jobs, body=body, mode=a.mode)
         if not a.episodes:
             out.pop("episodes")
         return {**out, "body": body.summary()}, 0
     if a.to is None:
         raise UsageError("give --to X Y (metres), or --random N")
     path = check_output_file(a.out) if a.out else None
-    r = walk_to(a.to, a.heading, body=body)
+    r = walk_to(a.to, a.heading, body=body, hurry=MODES[a.mode])
     if path:
         r.save(path)
         log(f"wrote {path}")
-    return motion_json(r, body)
+    out, code = motion_json(r, body)
+    return {"mode": a.mode, **out}, code
 
 
 # ---- bench ----------------------------------------------------------------------------------------

@@ -2,8 +2,10 @@
 
 ``walk_to(target, heading)`` starts from the settled standing pose, walks, slows and stands again at the
 target; the result is an EpisodeResult (so a walk bakes like a catch) whose diagnostics hold the walk
-figures: fell, position_error m, heading_error_deg, time_to_arrive s, mean_stance_slip m,
-max_external_force N (must be 0), max_torque_fraction.
+figures: fell, position_error m, heading_error_deg, time_to_arrive s, mean_stance_slip m, top_speed m/s,
+max_external_force N (must be 0), max_torque_fraction. Two travel modes (``MODES``): the plain walk, which
+turns to a heading, and the hurried walk of a catcher on its way to the ball, which keeps facing the
+thrower (``hurry``).
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ WALK_TIME = 20.0   # s, a walk not at rest on its target by then has not arrived
 LONGEST = 600.0    # s, the longest walk or stand simulated
 STAND_AT = (0.0, -0.08)   # m, the target of a stand: where the settled pose stands (the bundled body; times l)
 FARTHEST = 20.0    # m, the farthest walk target
+SPEED_WINDOW = 0.5  # s, top_speed is the COM's largest average horizontal speed over this long
+MODES = {"walk": False, "hurry": True}   # travel mode: whether it is the hurried gait (gains.toml [hurry])
 
 
 def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_TIME, fps: float = 30.0,
@@ -39,7 +43,8 @@ def walk_to(target, heading_deg: float | None = None, *, max_time: float = WALK_
     ``target`` None: stand where the settled pose stands, for ``max_time`` s. ``hurry``: with the hurried
     gait of a catcher (gains.toml [hurry]), from its ready stance. Besides arrival, the diagnostics say when
     the COM first came within NEAR m of the target (time_near s) and how far from it it strayed after that
-    (overshoot m).
+    (overshoot m), and top_speed m/s is the largest average horizontal COM speed over SPEED_WINDOW s
+    (``top_speed``).
 
     ``push``: optional (force (3,) N, start s, duration s) applied at the torso as a test disturbance;
     it is reported as push_force and is the only external force allowed (max_external_force excludes it).
@@ -93,6 +98,7 @@ class Walk:
         self.command = Command(walk_to=None if self.standing else self.target, heading=self.heading, hurry=hurry)
         self.steps = int(max_time / self.sim.model.opt.timestep)
         self.arrived_at, self.near_at, self.overshoot = None, None, 0.0
+        self.track = []                  # (t s, x m, y m) of the COM at every tick, for top_speed
 
     def control(self, t: float) -> None:
         """One controller tick: the walk's Command, then the arrival and nearness bookkeeping."""
@@ -100,6 +106,7 @@ class Walk:
         sim.tick(self.command)
         d, L = sim.data, sim.layout
         cx, cy = d.subtree_com[L.pelvis, :2].tolist()
+        self.track.append((float(d.time), cx, cy))
         off = math.hypot(cx - self.target[0], cy - self.target[1])
         close = off < ARRIVED
         if self.near_at is None and off < NEAR:
@@ -149,6 +156,7 @@ class Walk:
             "max_torque_fraction": round(sim.max_torque_fraction, 4),
             "push_force": None if self.push is None else float(np.linalg.norm(self.push[0])),
             "time_near": self.near_at, "overshoot": round(self.overshoot, 4),
+            "top_speed": round(top_speed(np.array(self.track).reshape(-1, 3)), 4),
             "sim_seconds": round(float(d.time), 4), "wall_seconds": round(wall_seconds, 4),
         }
         if sim.diverged_at is not None:
@@ -161,6 +169,19 @@ class Walk:
             strategy="walk", reason=fell, interception_com=np.array([*target, 0.0]), diagnostics=diagnostics,
             throw={"walk_to": target.tolist(), "heading_deg": self.heading_deg}, policy="walk",
             version=__version__)
+
+
+def top_speed(track: np.ndarray, window: float = SPEED_WINDOW) -> float:
+    """m/s, the largest average horizontal speed over ``window`` s of a COM track (n, 3) of rows (t s,
+    x m, y m): the distance between the two ends of each window over its length, the steps' sway within
+    it averaged out. 0 for a track shorter than the window."""
+    t, xy = track[:, 0], track[:, 1:]
+    end = np.searchsorted(t, t + window - 1e-9)          # the first row a whole window after each row
+    start = np.flatnonzero(end < len(t))
+    if start.size == 0:
+        return 0.0
+    stop = end[start]
+    return float((np.linalg.norm(xy[stop] - xy[start], axis=1) / (t[stop] - t[start])).max())
 
 
 def random_targets(rng: np.random.Generator, n: int, lo: float = 0.5, hi: float = 2.5,
@@ -182,13 +203,14 @@ def walk_diagnostics(job: tuple) -> dict:
 
 
 def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: bool = False,
-                   jobs: int = 1, body: BodySpec = BodySpec.bundled()) -> dict:
-    """Walk to ``n`` random targets: success and fall rates, position error, time to arrive, stance slip,
-    external force and torque use. ``jobs``: worker processes (the same result); ``body``: the catcher's
-    bodyspec.BodySpec (the targets are the same for every body)."""
+                   jobs: int = 1, body: BodySpec = BodySpec.bundled(), mode: str = "walk") -> dict:
+    """Walk to ``n`` random targets in travel ``mode`` (MODES): success and fall rates, position error,
+    time to arrive, stance slip, top speed (the largest and the mean over the walks, m/s), external force
+    and torque use. ``jobs``: worker processes (the same result); ``body``: the catcher's
+    bodyspec.BodySpec (the targets are the same for every body and mode)."""
     rng = np.random.default_rng(seed)
     targets = random_targets(rng, n, with_heading=with_heading)
-    options = {"gains": gains, "body": body}
+    options = {"gains": gains, "body": body, "hurry": MODES[mode]}
     walks = map_jobs(walk_diagnostics, [(target, heading, options) for target, heading in targets], jobs)
     rows = []
     for (target, heading), d in zip(targets, walks):
@@ -196,12 +218,14 @@ def evaluate_walks(n: int, seed: int, gains: dict | None = None, with_heading: b
               and (heading is None or d["heading_error_deg"] <= 15.0))
         rows.append({**d, "target": target.round(3).tolist(), "heading": heading, "ok": ok})
     arrive = [r["time_to_arrive"] for r in rows if r["time_to_arrive"] is not None]
-    return {"n": n, "seed": seed, "success_rate": float(np.mean([r["ok"] for r in rows])),
+    return {"n": n, "seed": seed, "mode": mode, "success_rate": float(np.mean([r["ok"] for r in rows])),
             "fall_rate": float(np.mean([r["fell"] for r in rows])),
             "mean_position_error": float(np.mean([r["position_error"] for r in rows])),
             "mean_time_to_arrive": float(np.mean(arrive)) if arrive else None,
             "longest_time_to_arrive": max(arrive) if arrive else None, "time_allowed": WALK_TIME,
             "mean_stance_slip": float(np.mean([r["mean_stance_slip"] for r in rows])),
+            "top_speed": max(r["top_speed"] for r in rows),
+            "mean_top_speed": float(np.mean([r["top_speed"] for r in rows])),
             "max_external_force": max(r["max_external_force"] for r in rows),
             "max_torque_fraction": max(r["max_torque_fraction"] for r in rows),
             "episodes": rows}

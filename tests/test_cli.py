@@ -257,6 +257,21 @@ def test_a_stand_that_diverged_is_a_fall_with_exit_1(capsys, monkeypatch):
     assert out == {"outcome": "stood", "reason": "", "fell": False, "diverged": False}
 
 
+def test_walk_goes_in_the_travel_mode_asked_and_says_which(capsys, monkeypatch):
+    import sim_core.__main__ as cli
+    seen = {}
+
+    def walk(*a, **kw):
+        seen.update(kw)
+        return Stub("arrived", top_speed=1.0)
+    monkeypatch.setattr(cli, "walk_to", walk)
+    code, out, _ = run_main(capsys, "walk", "--mode", "hurry", "--to", "1", "0")
+    assert code == 0 and seen["hurry"] is True and out["mode"] == "hurry" and out["top_speed"] == 1.0
+    code, out, _ = run_main(capsys, "walk", "--to", "1", "0")
+    assert code == 0 and seen["hurry"] is False and out["mode"] == "walk"
+    assert "choose from 'hurry', 'walk'" in refused(capsys, "walk", "--mode", "run", "--to", "1", "0")
+
+
 def test_a_catch_that_diverged_exits_1(capsys, monkeypatch):
     import sim_core.__main__ as cli
     monkeypatch.setattr(cli, "simulate", lambda *a, **kw: Stub("fell", diverged=True))

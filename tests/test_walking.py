@@ -9,7 +9,7 @@ import pytest
 from sim_core.model import BODY_NAMES, Layout, load_model
 from sim_core.feet import SOLE_HALF_LENGTH, SOLE_HALF_WIDTH
 from sim_core.skills import Command, WholeBody, load_gains
-from sim_core.walking import evaluate_walks, walk_to
+from sim_core.walking import evaluate_walks, top_speed, walk_to
 
 
 def test_walks_to_random_targets_without_falling():
@@ -100,6 +100,16 @@ def test_a_hurried_walk_gets_to_a_catch_standing_point_sooner_than_a_walk():
     assert not hurried["fell"] and hurried["max_external_force"] == 0.0
     assert hurried["time_near"] is not None and hurried["time_near"] < 2.0     # s, within 12 cm (1.83 s)
     assert plain["time_near"] is None or hurried["time_near"] < plain["time_near"] - 0.3
+    assert hurried["top_speed"] > plain["top_speed"] + 0.2                   # m/s (0.88 against 0.52)
+
+
+def test_top_speed_averages_the_sway_of_the_steps_out():
+    t = np.arange(0.0, 2.0, 0.008)
+    x = np.minimum(t, 1.0) + 0.02 * np.sin(2 * np.pi * t / 0.36)      # 1 m/s for 1 s, then still, swaying
+    track = np.stack([t, x, np.zeros_like(t)], axis=1)
+    assert top_speed(track) == pytest.approx(1.0, abs=0.1)
+    assert top_speed(track, window=1.0) == pytest.approx(1.0, abs=0.05)
+    assert top_speed(track[:10]) == 0.0                                 # shorter than the window
 
 
 def test_a_hurried_walk_from_rest_gets_going_sooner_with_its_longer_first_step():
