@@ -32,7 +32,10 @@ class Gait:
     the inverted-pendulum step: placed farther to slow down, nearer to speed up), swing_lead (how far ahead
     on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), lift_lead
     (the share of that lead also given to the foot's height: below 1 the foot stays up longer and sets down
-    nearer its landing point instead of short of it), com_kd N s/m (stance COM velocity force), com_kp N/m
+    nearer its landing point instead of short of it), lift_first (the share of a commanded step, a lunge's,
+    in which the foot only lifts before it also moves toward its landing point: the lunging foot still
+    carries weight as its step begins and is otherwise drawn along the floor; the steps of a walk and of
+    balance keep moving from the start, which their timing needs), com_kd N s/m (stance COM velocity force), com_kp N/m
     (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
     torque, which the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
@@ -69,6 +72,7 @@ class Gait:
     feedback_lateral: float = 0.1
     swing_lead: float = 0.1
     lift_lead: float = 1.0
+    lift_first: float = 0.0
     com_kd: float = 150.0
     com_kp: float = 1500.0
     pelvis_kp: float = 500.0
@@ -226,7 +230,8 @@ class Stepper:
     def swing_point(self, landing: np.ndarray) -> tuple[float, float, float]:
         """``swing_target`` as plain floats (x, y, z) m."""
         (x0, y0, _), (x2, y2, z2) = self.lift_off.tolist(), np.asarray(landing, float).tolist()
-        s = min(max(self.phi + self.gait.swing_lead, 0.0), 1.0)
+        first = self.gait.lift_first if self.fixed_landing is not None else 0.0
+        s = min(max((self.phi + self.gait.swing_lead - first) / (1.0 - first), 0.0), 1.0)
         x = _catmull_rom_1d(x0, 0.5 * (x0 + x2), x2, s)
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
         s_z = min(max(self.phi + self.gait.lift_lead * self.gait.swing_lead, 0.0), 1.0)

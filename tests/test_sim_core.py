@@ -474,10 +474,39 @@ def test_a_walking_catch_with_time_to_spare_paces_its_walk():
     assert episode.walk_pace(t, p.walk_to) == 0.0
 
 
+def test_a_lunging_foot_lifts_before_it_moves():
+    """[walk] lift_first: the lunging foot still carries weight as its step begins; it lifts first and
+    then moves out, instead of being drawn 5-12 cm along the floor (docs/realism.md, where the feet
+    slide). Until its sole is 1 cm up it moves less than 1 cm; a step of a walk is not held back."""
+    from sim_core.evaluate import episode_seed, suite_throw
+    from sim_core.realism import SOLE
+    from sim_core.rotations import rotate
+    assert load_gains()["walk"]["lift_first"] > 0.2
+    for seed, index in ((99103, 0), (94012, 21)):
+        r = simulate(suite_throw(seed, index, ("step",)).throw, CatchConfig(fps=120),
+                     seed=episode_seed(seed, index))
+        assert r.outcome == "caught"
+        names = list(r.body_names)
+        for foot in ("foot.L", "foot.R"):
+            k = names.index(foot)
+            sole = r.body_pos[:, k] + rotate(r.body_quat[:, k], SOLE)
+            up = np.flatnonzero(sole[:, 2] > sole[0, 2] + 0.01)
+            if up.size:                                               # the foot that lunges
+                slide = np.linalg.norm(sole[:up[0], :2] - sole[0, :2], axis=1).max()
+                assert slide < 0.01, (seed, index, foot, slide)
+    gait = Gait(step_time=0.4, swing_lead=0.1, lift_first=0.35)
+    st = Stepper(Layout(load_model()), gait)
+    st.start(0.0, "L", np.array([0.0, 0.0, 0.0]))
+    st.phi = 0.1
+    assert st.swing_point(np.array([0.4, 0.0, 0.0]))[0] > 0.0           # a walking step moves at once
+    st.fixed_landing = np.array([0.4, 0.0, 0.0])
+    assert st.swing_point(st.fixed_landing)[0] == 0.0                   # a lunge's waits
+
+
 def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch):
-    """A lunge falls onto its stepping foot: planned with a 0.12 m body shift (its foot 0.33 m out) this
-    high ball beside the body was caught and then the COM, carried on past the foot's outer edge, fell;
-    the smallest lunge (0.2 m, its foot 0.49 m out, times l for every body) catches it and stands."""
+    """A lunge falls onto its stepping foot: planned with a 0.12 m body shift (its foot 0.33 m out), the
+    catcher of this ball beside the body falls, its COM carried on past the foot's outer edge; the
+    smallest lunge (0.2 m, its foot 0.49 m out, times l for every body) catches it and stands."""
     from sim_core import planner
     from sim_core.evaluate import episode_seed, suite_throw
     from sim_core.bodyspec import BodySpec
@@ -486,8 +515,8 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
         assert min(geo.lunge_shifts) == pytest.approx(0.2 * spec.scale)
         foot = geo.lunge_foot[0] + planner.LUNGE_FOOT_RATIO * min(geo.lunge_shifts)
         assert foot == pytest.approx(0.49 * spec.scale)
-    throw = suite_throw(94012, 86, ("step",)).throw
-    seed = episode_seed(94012, 86)
+    throw = suite_throw(94012, 21, ("step",)).throw
+    seed = episode_seed(94012, 21)
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()
