@@ -43,6 +43,8 @@ EVAL_SEEDS = (14243, 25354, 36465, 47576, 58687)
 WALK_SEEDS = {"point": (4669, 8128), "heading": (2357, 1113)}
 POLICY_SEEDS = ("51413", "62524", "73635", "84746")   # held out: chosen before the policy table's one run
 SIDESTEP_SEEDS = ("13254", "24365", "35476", "46587", "57698")
+MODE_SEED = 99302                                     # walk --mode, each travel mode on its own
+MODES = ("walk", "hurry")
 TIERS = ("reach", "step", "walk")
 
 
@@ -100,6 +102,9 @@ RUNS = (
         (("--seed", "51413"), ("--n", "4")), cores=2, output="text"),
     Run("policy_check", ("-m", "sim_core", "policy", "--check", "--json")),
     *(_walk(kind, s) for kind, seeds in WALK_SEEDS.items() for s in seeds),
+    *(Run(f"walk_mode_{mode}", ("-m", "sim_core", "walk", "--mode", mode, "--random", "50", "--seed",
+                                str(MODE_SEED), "--jobs", "2", "--json"), (("--random", "3"),), cores=2)
+      for mode in MODES),
     Run("stand", ("-m", "sim_core", "stand", "--seconds", "10", "--json"), (("--seconds", "1"),)),
     Run("stand_survey", ("-m", "sim_core", "stand", "--survey", "--json")),
     Run("sidestep", ("tools/walk_speed_needed.py", "--seed", *SIDESTEP_SEEDS, "--n", "100"),
@@ -366,7 +371,26 @@ def standing_walking(recs: dict) -> str:
         f"of the heading when one is asked; it has {totals['point']['allowed']:g} s.",
         code(*totals["point"]["commands"],
              *(c + "   # also end facing a heading" for c in totals["heading"]["commands"])),
-        table(rows)])
+        table(rows), travel_modes(recs)])
+
+
+def travel_modes(recs: dict) -> str:
+    """walk --mode: each travel mode on its own, to random targets."""
+    rows = [["mode", "n", "fell", "arrived", "top_speed (mean over the walks)", "mean stance-foot slip"]]
+    for mode in MODES:
+        w = recs[f"walk_mode_{mode}"]["json"]
+        fell, arrived = round(w["fall_rate"] * w["n"]), round(w["success_rate"] * w["n"])
+        rows.append([mode, str(w["n"]), f"{fell} ({pct(w['fall_rate'])})", f"{arrived} ({pct(w['success_rate'])})",
+                     f"{w['top_speed']:.2f} m/s ({w['mean_top_speed']:.2f} m/s)", f"{100 * w['mean_stance_slip']:.2f} cm"])
+    return "\n\n".join([
+        "Each travel mode on its own (`walk --mode`), to the same kind of targets: the plain walk, and the "
+        "hurried walk a catcher takes to the ball (gains.toml `[hurry]`, from the ready stance, facing the "
+        "thrower, here at its own top speed; in a catch it is paced to arrive 0.32 s before the ball, "
+        "`Episode.walk_pace`, and steps only to stop once the ball is caught). `top_speed` is the COM's "
+        "largest average horizontal speed over 0.5 s (`walking.top_speed`), `mean_top_speed` its mean over "
+        "the walks. The hurried walk's falls come in its braking steps near the target, the steps in which "
+        "walking catches drift after the catch.",
+        code(*(recs[f"walk_mode_{mode}"]["command"] for mode in MODES)), table(rows)])
 
 
 def sidestep(recs: dict) -> str:
