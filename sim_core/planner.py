@@ -59,6 +59,7 @@ LUNGE_SHIFTS = (0.2, 0.28, 0.36)   # m, sideways body shifts a lunge may aim for
 LUNGE_FOOT_RATIO = 2.0             # the stepping foot moves this many times the body shift
 LUNGE_READY = 0.85                 # s after release before a lunging catcher can meet the ball
 WALK_LATERAL = np.arange(0.3, 1.51, 0.05)   # m, sideways body moves a walk may aim for
+WALK_NEAR = np.arange(0.0, 0.29, 0.05)       # m, and, tried after all of those, nearly straight ahead or back
 WALK_DEPTH = np.arange(-0.6, 0.61, 0.1)     # m, with these forward (-) or backward (+) parts
 LUNGE_FOOT = 0.09, -0.04           # m, the stepping foot's start (x on the left, y): beside the hip
 BESIDE, ABOVE = 0.3, 1.75          # m, a ball this far aside of the body or this high may be met behind it
@@ -90,6 +91,7 @@ class Geometry:
     lunge_shifts: tuple
     lunge_foot: tuple
     walk_lateral: tuple
+    walk_near: tuple
     walk_depth: tuple
     beside: float
     above: float
@@ -112,7 +114,7 @@ def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
         lean_behind=LEAN_BEHIND * k, nearest=NEAREST * k, front=FRONT * k, both_reach=BOTH_REACH * k,
         height_limits=(low * k, high), midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
-        walk_lateral=tuple(WALK_LATERAL * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
+        walk_lateral=tuple(WALK_LATERAL * k), walk_near=tuple(WALK_NEAR * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
         above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
         standing_com=facts.standing_com)
 
@@ -262,15 +264,17 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     vector toward the side the ball passes. The body lunges (one wide side step,
     the smallest shift first, then the widest with a full lean), then walks to a standing point
     (the nearest first) when there is time: the hand meets the ball there ``walk_start`` s after release
-    plus the distance over ``walk_speed`` m/s at the earliest. ``geo``: the body's Geometry (None: the
-    bundled body's)."""
+    plus the distance over ``walk_speed`` m/s at the earliest. Standing points nearly straight ahead or
+    back (``geo.walk_near`` aside) come after all of those: for a ball in front or behind that no walk to
+    the side reaches, not instead of one. ``geo``: the body's Geometry (None: the bundled body's)."""
     geo = geo or geometry()
     zero = np.zeros(3)
     reach = geo.reach
     moves = [("stand", zero, reach, 0.0, 0.0)]
     moves += [("lunge", shift * lateral, reach, 0.0, LUNGE_READY) for shift in geo.lunge_shifts]
     moves.append(("lunge", geo.lunge_shifts[-1] * lateral, geo.lean_reach, geo.lean_behind, LUNGE_READY))
-    walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth)
+    walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth) + walk_shifts(
+        float(lateral[0]), geo.walk_near, geo.walk_depth)
     moves += [("walk", d, reach, 0.0, walk_start + length / walk_speed) for d, length in walks]
     return moves
 

@@ -474,6 +474,19 @@ def test_a_walking_catch_with_time_to_spare_paces_its_walk():
     assert episode.walk_pace(t, p.walk_to) == 0.0
 
 
+def test_a_ball_in_front_out_of_reach_is_met_by_walking_straight_in():
+    """A ball 0.75 m in front of the body at the belly, out of both hands' reach standing and reached by
+    no walk to the side in time, is caught after a short walk straight ahead (planner.WALK_NEAR); a ball
+    that a walk to the side reaches keeps it."""
+    ahead = ThrowSpec.aimed([0.0, -6.0, 1.6], [0.0, -0.75, 0.9], 1.0)
+    p = plan(ahead, CatchConfig())
+    assert p.strategy == "both" and not p.declined and abs(p.walk_to[0]) < 0.05 and p.walk_to[1] < -0.2
+    r = simulate(ahead, CatchConfig(), seed=1)
+    assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
+    aside = plan(ThrowSpec.aimed([0.0, -6.0, 1.6], [0.0, -0.8, 1.3], 1.0), CatchConfig())
+    assert abs(aside.walk_to[0]) == pytest.approx(0.3)
+
+
 def test_a_lunging_foot_lifts_before_it_moves():
     """[walk] lift_first: the lunging foot still carries weight as its step begins; it lifts first and
     then moves out, instead of being drawn 5-12 cm along the floor (docs/realism.md, where the feet
