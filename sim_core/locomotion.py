@@ -35,8 +35,8 @@ class Gait:
     nearer its landing point instead of short of it), lift_first (the share of a commanded step, a lunge's,
     in which the foot only lifts before it also moves toward its landing point: the lunging foot still
     carries weight as its step begins and is otherwise drawn along the floor; the steps of a walk and of
-    balance keep moving from the start, which their timing needs), com_kd N s/m (stance COM velocity force), com_kp N/m
-    (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
+    balance keep moving from the start, which their timing needs), com_kd N s/m (stance COM velocity
+    force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
     torque, which the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
     stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
     touch_down (the share of a step after which a swing foot touching the floor has landed: before it, the

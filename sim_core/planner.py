@@ -114,8 +114,8 @@ def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
         lean_behind=LEAN_BEHIND * k, nearest=NEAREST * k, front=FRONT * k, both_reach=BOTH_REACH * k,
         height_limits=(low * k, high), midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
-        walk_lateral=tuple(WALK_LATERAL * k), walk_near=tuple(WALK_NEAR * k), walk_depth=tuple(WALK_DEPTH * k), beside=BESIDE * k,
-        above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
+        walk_lateral=tuple(WALK_LATERAL * k), walk_near=tuple(WALK_NEAR * k), walk_depth=tuple(WALK_DEPTH * k),
+        beside=BESIDE * k, above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
         standing_com=facts.standing_com)
 
 
