@@ -26,41 +26,37 @@ from .model import SIDES
 class Gait:
     """Gait parameters (rigs/catcher/gains.toml [walk]).
 
-    step_time s, step_height m, stance_width m (between the feet), speed m/s (largest walking speed),
-    speed_gain 1/s (desired speed per metre to go), feedback_forward and feedback_lateral s (the
-    landing point moves by these times the velocity error v - v_desired, forward and sideways, on top of
-    the inverted-pendulum step: placed farther to slow down, nearer to speed up), swing_lead (how far ahead
-    on its path, as a fraction of the step, the swing foot is aimed, to make up for tracking lag), lift_lead
-    (the share of that lead also given to the foot's height: below 1 the foot stays up longer and sets down
-    nearer its landing point instead of short of it), lift_first (the share of a commanded step, a lunge's,
-    in which the foot only lifts before it also moves toward its landing point: the lunging foot still
-    carries weight as its step begins and is otherwise drawn along the floor; the steps of a walk and of
-    balance keep moving from the start, which their timing needs), com_kd N s/m (stance COM velocity
-    force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis
-    torque, which the stance foot's grip on the floor limits), arrive m (a standing COM this near its target stays),
-    stop_radius m and stop_speed m/s (a walk ends on the landing that brings it this near and this slow),
-    touch_down (the share of a step after which a swing foot touching the floor has landed: before it, the
-    foot is still carried along its path, and a foot that touches early is pressed into the floor and
-    throws the body up),
-    own_side m (a swing foot lands at least this far to its own side of the COM; negative lets it land
-    under the body, past it) and foot_gap m (and at least this far beside the stance foot, across the
-    heading: with the legs colliding, a foot set down on or past the other one trips the body; 0 off),
-    first_step (the first step of a walk from rest lasts this many step times: the COM, falling away from
-    the stance foot, gets over the foot that steps before that foot lands again, instead of being braked
-    by it short of there),
-    balance_margin m (a step is taken when the capture point leaves the feet by more than this),
-    turn_per_step rad (the most the heading target leads the pelvis while turning), turn_radius m and
-    turn_speed m/s (a walk with a heading keeps its facing until the COM is this near the target and this
-    slow, then turns on the spot),
-    turn_walk (the share of the walking velocity toward the target kept while turning there),
-    rest_com_kp N/m and rest_com_kd N s/m (the COM gains of double stance during a walk, which bring the
-    body to rest over its target; catches stand with their phases' COM gains, gains.toml [phases.*]),
-    turn_deadband_deg (a heading error up to this is corrected standing, without stepping),
-    swing_turn_limit rad (the most the swing hip turns the foot toward the heading in one step),
-    vertical_damping (the stance COM's vertical damping as a share of com_kd),
-    max_forward, max_back and max_aside m (the farthest a swing foot lands ahead of, behind and beside the
-    COM), lead_aside m/s (a walk from double stance steps first with the left leg when the velocity it
-    goes at has more than this toward the left, else with the right).
+    step_time s, step_height m, stance_width m (between the feet), speed m/s (largest walking speed), speed_gain
+    1/s (desired speed per metre to go), feedback_forward and feedback_lateral s (the landing point moves by
+    these times the velocity error v - v_desired, forward and sideways, on top of the inverted-pendulum step:
+    placed farther to slow down, nearer to speed up), swing_lead (how far ahead on its path, as a fraction of
+    the step, the swing foot is aimed, to make up for tracking lag), lift_lead (the share of that lead also
+    given to the foot's height: below 1 the foot stays up longer and sets down nearer its landing point instead
+    of short of it), lift_first (the share of a commanded step, a lunge's, in which the foot only lifts before
+    it also moves toward its landing point: the lunging foot still carries weight as its step begins and is
+    otherwise drawn along the floor; the steps of a walk and of balance keep moving from the start, which their
+    timing needs), com_kd N s/m (stance COM velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad,
+    pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which the stance foot's grip on the
+    floor limits), arrive m (a standing COM this near its target stays), stop_radius m and stop_speed m/s (a
+    walk ends on the landing that brings it this near and this slow), touch_down (the share of a step after
+    which a swing foot touching the floor has landed: before it, the foot is still carried along its path, and a
+    foot that touches early is pressed into the floor and throws the body up), own_side m (a swing foot lands at
+    least this far to its own side of the COM; negative lets it land under the body, past it) and foot_gap m
+    (and at least this far beside the stance foot, across the heading: with the legs colliding, a foot set down
+    on or past the other one trips the body; 0 off), first_step (the first step of a walk from rest lasts this
+    many step times: the COM, falling away from the stance foot, gets over the foot that steps before that foot
+    lands again, instead of being braked by it short of there), balance_margin m (a step is taken when the
+    capture point leaves the feet by more than this), turn_per_step rad (the most the heading target leads the
+    pelvis while turning), turn_radius m and turn_speed m/s (a walk with a heading keeps its facing until the
+    COM is this near the target and this slow, then turns on the spot), turn_walk (the share of the walking
+    velocity toward the target kept while turning there), rest_com_kp N/m and rest_com_kd N s/m (the COM gains
+    of double stance during a walk, which bring the body to rest over its target; catches stand with their
+    phases' COM gains, gains.toml [phases.*]), turn_deadband_deg (a heading error up to this is corrected
+    standing, without stepping), swing_turn_limit rad (the most the swing hip turns the foot toward the heading
+    in one step), vertical_damping (the stance COM's vertical damping as a share of com_kd), max_forward,
+    max_back and max_aside m (the farthest a swing foot lands ahead of, behind and beside the COM), lead_aside
+    m/s (a walk from double stance steps first with the left leg when the velocity it goes at has more than this
+    toward the left, else with the right).
     """
 
     step_time: float = 0.4

@@ -115,7 +115,8 @@ def geometry(spec: BodySpec = BodySpec.bundled()) -> Geometry:
         height_limits=(low * k, high), midline=MIDLINE * k, palm_half_thickness=facts.palm_half_thickness,
         lunge_shifts=tuple(s * k for s in LUNGE_SHIFTS), lunge_foot=tuple(v * k for v in LUNGE_FOOT),
         walk_lateral=tuple(WALK_LATERAL * k), walk_near=tuple(WALK_NEAR * k), walk_depth=tuple(WALK_DEPTH * k),
-        beside=BESIDE * k, above=ABOVE * k, ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
+        beside=BESIDE * k, above=ABOVE * k,
+        ready_hand={s: _moved(v, SHOULDER[s], shoulder[s], a) for s, v in READY_HAND.items()},
         standing_com=facts.standing_com)
 
 
@@ -273,8 +274,8 @@ def body_moves(strategy: str, lateral: np.ndarray, walk_start: float, walk_speed
     moves = [("stand", zero, reach, 0.0, 0.0)]
     moves += [("lunge", shift * lateral, reach, 0.0, LUNGE_READY) for shift in geo.lunge_shifts]
     moves.append(("lunge", geo.lunge_shifts[-1] * lateral, geo.lean_reach, geo.lean_behind, LUNGE_READY))
-    walks = walk_shifts(float(lateral[0]), geo.walk_lateral, geo.walk_depth) + walk_shifts(
-        float(lateral[0]), geo.walk_near, geo.walk_depth)
+    side = float(lateral[0])
+    walks = walk_shifts(side, geo.walk_lateral, geo.walk_depth) + walk_shifts(side, geo.walk_near, geo.walk_depth)
     moves += [("walk", d, reach, 0.0, walk_start + length / walk_speed) for d, length in walks]
     return moves
 

@@ -46,7 +46,6 @@ def test_model_has_the_thesis_character():
     assert np.all(model.body_gravcomp == 0)
 
 
-
 def test_the_wrist_twists_first_then_bends_within_peoples_ranges():
     """Each hand hangs from the forearm by the twist (_z, about the forearm's axis), then deviation (_x)
     and flexion (_y), so the two bends act on the twisted hand; ranges from joints.toml (degrees)."""
@@ -60,6 +59,7 @@ def test_the_wrist_twists_first_then_bends_within_peoples_ranges():
         ranges = {n[-1]: np.degrees(model.jnt_range[model.joint(n).id]) for n in names}
         assert ranges["z"] == pytest.approx([-85, 85]) and ranges["x"] == pytest.approx([-25, 25])
         assert ranges["y"] == pytest.approx([-70, 70])
+
 
 def test_stands_ten_seconds_with_feet_planted(capsys):
     assert main(["stand", "--seconds", "10", "--json"]) == 0

@@ -380,16 +380,17 @@ def travel_modes(recs: dict) -> str:
     for mode in MODES:
         w = recs[f"walk_mode_{mode}"]["json"]
         fell, arrived = round(w["fall_rate"] * w["n"]), round(w["success_rate"] * w["n"])
-        rows.append([mode, str(w["n"]), f"{fell} ({pct(w['fall_rate'])})", f"{arrived} ({pct(w['success_rate'])})",
-                     f"{w['top_speed']:.2f} m/s ({w['mean_top_speed']:.2f} m/s)", f"{100 * w['mean_stance_slip']:.2f} cm"])
+        rows.append([mode, str(w["n"]), f"{fell} ({pct(w['fall_rate'])})",
+                     f"{arrived} ({pct(w['success_rate'])})",
+                     f"{w['top_speed']:.2f} m/s ({w['mean_top_speed']:.2f} m/s)",
+                     f"{100 * w['mean_stance_slip']:.2f} cm"])
     return "\n\n".join([
         "Each travel mode on its own (`walk --mode`), to the same kind of targets: the plain walk, and the "
         "hurried walk a catcher takes to the ball (gains.toml `[hurry]`, from the ready stance, facing the "
         "thrower, here at its own top speed; in a catch it is paced to arrive 0.32 s before the ball, "
         "`Episode.walk_pace`, and steps only to stop once the ball is caught). `top_speed` is the COM's "
         "largest average horizontal speed over 0.5 s (`walking.top_speed`), `mean_top_speed` its mean over "
-        "the walks. The hurried walk's falls come in its braking steps near the target, the steps in which "
-        "walking catches drift after the catch.",
+        "the walks. Why the hurried walk falls on its own: [method.md](method.md), \"Limits\".",
         code(*(recs[f"walk_mode_{mode}"]["command"] for mode in MODES)), table(rows)])
 
 
