@@ -21,7 +21,7 @@ from .config import CatchConfig
 from .gaze import Watch
 from .grasp import HOLD_WITHIN, Grasp
 from .model import BODY_NAMES, rest_frames
-from .planner import FixedSchedule, Give, Meet, Plan, geometry, hand_goal, next_phase, plan, replan, sides_of
+from .planner import FixedSchedule, Give, Meet, Plan, carried, geometry, hand_goal, next_phase, plan, replan, sides_of
 from .policy import policy_schedule
 from .result import EpisodeResult
 from .reward import Arrival
@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 9
+EPISODE_VERSION = 10
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -174,16 +174,16 @@ class Episode:
         self.aim_hands(t, command)
 
     def aim_hands(self, t: float, command: Command) -> None:
-        """The hands' targets of the present phase before contact (``planner.hand_goal``; ``transport`` for
-        a standing catch), moved along the ball's path during a meet."""
+        """The hands' targets of the present phase before contact (``transport`` for a standing or lunging
+        catch, ``planner.hand_goal`` for a walking one), moved along the ball's path during a meet."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
-        standing = self.phase != "ready" and self.plan.step is None and self.plan.walk_to is None
+        on_schedule = self.phase != "ready" and self.plan.walk_to is None
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
-            if standing:                 # just in time
+            if on_schedule:              # just in time
                 goal, move = transport(t, s, self.plan, com, *self.transport_times)
                 goal, hand_vel = goal + shift, vel + move
             else:
@@ -352,13 +352,14 @@ def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float
 
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
               ) -> tuple[np.ndarray, np.ndarray]:
-    """The palm's target (3,) m and its velocity (3,) m/s of a standing catch at ``t`` s: from the ready
-    pose to the interception target of ``plan_`` on a minimum-jerk schedule over ``span`` s (gains.toml
-    [transport] time), ending ``end`` s ([transport] end) before the planned interception time, so the hand
-    is fastest about 0.3 s before the ball arrives and gets there just in time, as people's does. ``com``
-    (3,) m: the COM now (``planner.hand_goal``).
+    """The palm's target (3,) m and its velocity (3,) m/s of a standing or lunging catch at ``t`` s: from
+    the ready pose to the interception target of ``plan_`` on a minimum-jerk schedule over ``span`` s
+    (gains.toml [transport] time), ending ``end`` s ([transport] end) before the planned interception time,
+    so the hand is fastest about 0.3 s before the ball arrives and gets there just in time, as people's
+    does. ``com`` (3,) m: the COM now; a lunge carries the ready pose and the shoulder along with it
+    (``planner.carried``).
 
-    The palm swings about its shoulder as the body stands (``swing``, ``Geometry.shoulder``): its distance
+    The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance
     from the shoulder and its direction change together, so the path never comes nearer the shoulder
     than its two ends. A straight path from the ready pose in front of the chest to a ball above and
     beside the shoulder passes close by it, and the elbow, whose target follows the palm's distance
@@ -366,7 +367,7 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
-    shoulder = (plan_.geometry or geometry()).shoulder[side]
+    shoulder = (plan_.geometry or geometry()).shoulder[side] + carried(plan_, com)
     point, rate = swing(hand_goal("ready", side, plan_, com), hand_goal("adapting", side, plan_, com), shoulder, s)
     return point, ds * rate
 

@@ -380,15 +380,23 @@ def next_phase(phase: str) -> str:
     return PHASES[min(i + 1, PHASES.index("adapting"))]
 
 
+def carried(plan_: Plan, com: np.ndarray | None) -> np.ndarray:
+    """How far (3,) m a lunging or walking catch has carried its shoulders and ready pose from where the
+    body stood: the COM's horizontal offset from the standing COM, ``com`` (3,) m being where it is now.
+    Zero for a standing catch, or with no ``com``."""
+    if com is None or (plan_.walk_to is None and plan_.step is None):
+        return np.zeros(3)
+    standing = (plan_.geometry or geometry()).standing_com
+    return np.array([com[0] - standing[0], com[1] - standing[1], 0.0])
+
+
 def hand_goal(phase: str, side: str, plan_: Plan, com: np.ndarray | None = None) -> np.ndarray:
     """Palm target (3,) m of ``side`` in ``phase`` before contact: the ready pose in front of the chest,
-    then part way (reaching) and all the way (adapting) to the interception palm target. A walking catch
-    carries the ready pose along with the body: ``com`` (3,) m is where its COM is now."""
+    then part way (reaching) and all the way (adapting) to the interception palm target. A lunging or
+    walking catch carries the ready pose along with the body (``carried``): ``com`` (3,) m is where its
+    COM is now."""
     final = plan_.hands[side]
-    geo = plan_.geometry or geometry()
-    ready, standing = geo.ready_hand[side], geo.standing_com
-    if plan_.walk_to is not None and com is not None:
-        ready = ready + np.array([com[0] - standing[0], com[1] - standing[1], 0.0])
+    ready = (plan_.geometry or geometry()).ready_hand[side] + carried(plan_, com)
     if phase == "ready":
         return ready
     if phase == "reaching":

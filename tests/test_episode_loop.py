@@ -167,6 +167,37 @@ def test_a_standing_catch_moves_its_hands_just_in_time():
     assert int(np.argmax(speeds)) in (8, 9, 10)                         # fastest about half way
 
 
+def test_a_lunging_catch_moves_its_hands_just_in_time_carried_with_the_body():
+    """A lunge follows the standing catch's schedule, its ready pose and shoulder carried along with the
+    COM (planner.carried): the palm sets out from the ready pose where the body is now and swings about
+    the shoulder where it is now. Simulated, the hand is fastest 0.15-0.35 s before contact (people's
+    range, rigs/human_ranges.toml), not held out early."""
+    from sim_core.episode import transport as move
+    from sim_core.evaluate import episode_seed, suite_throw
+    from sim_core.planner import carried, hand_goal
+    from sim_core.realism import episode_measures
+    throw, seed = suite_throw(94012, 21, ("step",)).throw, episode_seed(94012, 21)
+    ep = Episode(throw, CatchConfig(fps=120), seed=seed)
+    assert ep.plan.step is not None and ep.plan.walk_to is None
+    span, end = ep.transport_times
+    t_end, side = ep.plan.interception_time - end, ep.sides[0]
+    com = ep.plan.interception_com                                    # the body where the lunge ends
+    shift = carried(ep.plan, com)
+    assert np.linalg.norm(shift) > 0.1 and shift[2] == 0.0
+    assert carried(ep.plan, None) == pytest.approx(np.zeros(3))
+    ready = ep.plan.geometry.ready_hand[side] + shift
+    assert hand_goal("ready", side, ep.plan, com) == pytest.approx(ready)
+    assert move(t_end - span, side, ep.plan, com, span, end)[0] == pytest.approx(ready)
+    assert move(t_end, side, ep.plan, com, span, end)[0] == pytest.approx(ep.plan.hands[side])
+    shoulder = ep.plan.geometry.shoulder[side] + shift
+    ends = np.linalg.norm(ready - shoulder), np.linalg.norm(ep.plan.hands[side] - shoulder)
+    mid = move(t_end - span / 2, side, ep.plan, com, span, end)[0]
+    assert np.linalg.norm(mid - shoulder) == pytest.approx(0.5 * sum(ends))
+    r = ep.run()
+    assert r.outcome == "caught"
+    assert 0.15 <= episode_measures(r)["peak_hand_speed_lead"] <= 0.35
+
+
 def test_transport_swings_about_the_shoulder_and_its_velocity_is_the_derivative():
     """episode.swing: the distance from the centre goes linearly, the direction along the great circle,
     and the rate it returns is the derivative of the point (checked by finite differences)."""

@@ -528,8 +528,8 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
         assert min(geo.lunge_shifts) == pytest.approx(0.2 * spec.scale)
         foot = geo.lunge_foot[0] + planner.LUNGE_FOOT_RATIO * min(geo.lunge_shifts)
         assert foot == pytest.approx(0.49 * spec.scale)
-    throw = suite_throw(94012, 21, ("step",)).throw
-    seed = episode_seed(94012, 21)
+    throw = suite_throw(94012, 17, ("step",)).throw
+    seed = episode_seed(94012, 17)
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()
