@@ -34,6 +34,7 @@ class Reaching:
         self.forearm = {s: layout.model_body(f"forearm.{s}") for s in SIDES}
         self.forearm_radius = float(model.geom_size[model.geom("forearm.L").id, 0])        # m
         self.torso_geom = model.geom("torso").id
+        self.torso_body = model.body("torso").id
         self.torso_half = model.geom_size[self.torso_geom].copy()                          # (3,) m
         self.torso_half_list = self.torso_half.tolist()
         self.arm_chain = {s: ctl.hinge_mask(layout, layout.arm[s][:4]) for s in SIDES}   # shoulder and elbow
@@ -59,6 +60,7 @@ class Reaching:
         fx, fy, fz = (kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
             np.asarray(hand.pos, float).tolist(), palm.tolist(), np.asarray(hand.vel, float).tolist(),
             self._vel6[3:].tolist()))                     # N, the virtual spring-damper at the palm
+        fx, fy, fz = self.lift_hanging_arm(data, side, hand.pos, fx, fy, fz)
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         if norm > reach["max_hand_force"]:
             scale = reach["max_hand_force"] / norm
@@ -68,6 +70,38 @@ class Reaching:
             tau += self.torso_clearance(data, side)
         if hand.normal is not None:
             tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.twist[side]
+
+    def lift_hanging_arm(self, data: mujoco.MjData, side: str, target, fx: float, fy: float, fz: float
+                         ) -> tuple[float, float, float]:
+        """The palm force (fx, fy, fz) N of ``side``, raising a hanging arm through the front. Along an arm
+        that hangs straight down, an upward force turns no hinge (a singular pose for Jacobian-transpose
+        control): a hand at the hip whose ``target`` (3,) m is above the shoulder stays there. People
+        raise such an arm in front of them. So while the target is above the shoulder, the arm hangs
+        within [reach] lift_hang (a cosine) of straight down and the force points within [reach] lift_cone
+        (a cosine) of the arm toward the shoulder, the force's part toward the shoulder is added again
+        along the torso's forward axis made square to the arm, times [reach] lift_share and a weight that
+        grows from 0 at that cone to 1 with the force pointing straight at the shoulder."""
+        reach = self.reach
+        sx, sy, sz = data.xpos[self.upper_arm[side]].tolist()
+        px, py, pz = data.site_xpos[self.layout.palm[side]].tolist()
+        ax, ay, az = sx - px, sy - py, sz - pz                 # m, from the palm up the arm to the shoulder
+        n, f = math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(fx * fx + fy * fy + fz * fz)
+        if float(target[2]) <= sz or az < reach["lift_hang"] * n or f < 1e-6:
+            return fx, fy, fz
+        ax, ay, az = ax / n, ay / n, az / n
+        toward = fx * ax + fy * ay + fz * az                   # N, the force's part toward the shoulder
+        if toward <= reach["lift_cone"] * f:
+            return fx, fy, fz
+        r = data.xmat[self.torso_body].tolist()
+        ux, uy, uz = -r[1], -r[4], -r[7]                       # the torso's forward axis, its -Y
+        d = ux * ax + uy * ay + uz * az
+        ux, uy, uz = ux - d * ax, uy - d * ay, uz - d * az
+        m = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if m < 1e-6:
+            return fx, fy, fz
+        weight = (toward / f - reach["lift_cone"]) / (1.0 - reach["lift_cone"])
+        k = reach["lift_share"] * weight * toward / m
+        return fx + k * ux, fy + k * uy, fz + k * uz
 
     def elbow_for(self, data: mujoco.MjData, side: str, target) -> float:
         """The elbow angle rad (flexion negative) that puts the palm of ``side`` as far from its shoulder as

@@ -538,3 +538,33 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
     assert plan(throw, CatchConfig()).step[1][0] == pytest.approx(0.33)
     assert simulate(throw, CatchConfig(), seed=seed).outcome == "fell"
 
+
+
+def test_a_hanging_arm_is_raised_through_the_front():
+    """Reaching.lift_hanging_arm: along an arm hanging straight down an upward hand force turns no hinge
+    (a Jacobian-transpose singularity). With the target above the shoulder, the force's part toward the
+    shoulder is added again along the torso's forward axis (-Y, square to the arm); with the target below
+    the shoulder, the arm raised, or the force across the arm, the force is left as it is."""
+    model = load_model()
+    layout, data = Layout(model), mujoco.MjData(model)
+    reaching = WholeBody(model, layout).reaching
+    mujoco.mj_kinematics(model, data)                                   # arms hanging
+    shoulder = data.xpos[reaching.upper_arm["L"]]
+    above, below = shoulder + [0.0, 0.0, 0.3], shoulder + [0.0, -0.3, -0.2]
+    fx, fy, fz = reaching.lift_hanging_arm(data, "L", above, 0.0, 0.0, 100.0)
+    assert fy < -50.0 and fz == pytest.approx(100.0, abs=15.0) and abs(fx) < 15.0
+    assert reaching.lift_hanging_arm(data, "L", below, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
+    assert reaching.lift_hanging_arm(data, "L", above, 100.0, 0.0, 0.0) == (100.0, 0.0, 0.0)
+    data.qpos[model.jnt_qposadr[model.joint("shoulder.L_x").id]] = -1.6    # the arm raised forward
+    mujoco.mj_kinematics(model, data)
+    assert reaching.lift_hanging_arm(data, "L", above, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
+
+
+def test_a_two_handed_catch_over_the_shoulder_raises_the_far_hand_from_the_hip():
+    """SkillMimic clip 021 as `compare --reproduce` throws it (a basketball over the right shoulder and
+    just behind it, met after a short walk): the left hand, whose target is across the head, starts at
+    the hip; raised through the front (Reaching.lift_hanging_arm), both hands meet the ball."""
+    throw = ThrowSpec((-1.1638, -2.7403, 1.2), (0.6917, 3.6183, 4.8001), BallSpec(0.6, 0.12))
+    r = simulate(throw, CatchConfig(fps=60))
+    assert r.strategy == "both" and r.outcome == "caught"
+    assert r.diagnostics["max_external_force"] == 0.0
