@@ -359,11 +359,11 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     does. ``com`` (3,) m: the COM now; a lunge carries the ready pose and the shoulder along with it
     (``planner.carried``).
 
-    The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance
-    from the shoulder and its direction change together, so the path never comes nearer the shoulder
-    than its two ends. A straight path from the ready pose in front of the chest to a ball above and
-    beside the shoulder passes close by it, and the elbow, whose target follows the palm's distance
-    (``reaching.Reaching.elbow_for``), folds shut and has to open again late."""
+    The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance from the shoulder
+    and its direction change together, so the path never comes nearer the shoulder than its two ends. A
+    straight path from the ready pose in front of the chest to a ball above and beside the shoulder passes
+    close by it, and the elbow, whose target follows the palm's distance (``reaching.Reaching.elbow_for``),
+    folds shut and has to open again late."""
     tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
     s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
     ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
