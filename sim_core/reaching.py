@@ -57,10 +57,10 @@ class Reaching:
         palm = data.site_xpos[L.palm[side]]
         mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, L.palm[side], self._vel6, 0)
         kp, kd = hand.kp, hand.kd
+        goal, at = np.asarray(hand.pos, float).tolist(), palm.tolist()
         fx, fy, fz = (kp * (g - p) + kd * (u - v) for g, p, u, v in zip(
-            np.asarray(hand.pos, float).tolist(), palm.tolist(), np.asarray(hand.vel, float).tolist(),
-            self._vel6[3:].tolist()))                     # N, the virtual spring-damper at the palm
-        fx, fy, fz = self.lift_hanging_arm(data, side, hand.pos, fx, fy, fz)
+            goal, at, np.asarray(hand.vel, float).tolist(), self._vel6[3:].tolist()))   # N, the palm's spring-damper
+        fx, fy, fz = self.lift_hanging_arm(data, side, at, goal[2], fx, fy, fz)
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         if norm > reach["max_hand_force"]:
             scale = reach["max_hand_force"] / norm
@@ -71,22 +71,25 @@ class Reaching:
         if hand.normal is not None:
             tau += (kin.axis @ self.palm_torque(data, side, hand.normal)) * self.twist[side]
 
-    def lift_hanging_arm(self, data: mujoco.MjData, side: str, target, fx: float, fy: float, fz: float
-                         ) -> tuple[float, float, float]:
-        """The palm force (fx, fy, fz) N of ``side``, raising a hanging arm through the front. Along an arm
-        that hangs straight down, an upward force turns no hinge (a singular pose for Jacobian-transpose
-        control): a hand at the hip whose ``target`` (3,) m is above the shoulder stays there. People
-        raise such an arm in front of them. So while the target is above the shoulder, the arm hangs
-        within [reach] lift_hang (a cosine) of straight down and the force points within [reach] lift_cone
-        (a cosine) of the arm toward the shoulder, the force's part toward the shoulder is added again
-        along the torso's forward axis made square to the arm, times [reach] lift_share and a weight that
-        grows from 0 at that cone to 1 with the force pointing straight at the shoulder."""
+    def lift_hanging_arm(self, data: mujoco.MjData, side: str, palm, target_z: float, fx: float, fy: float,
+                         fz: float) -> tuple[float, float, float]:
+        """The palm force (fx, fy, fz) N of ``side``, its palm at ``palm`` (x, y, z) m, raising a hanging arm
+        through the front. Along an arm that hangs straight down, an upward force turns no hinge (a singular
+        pose for Jacobian-transpose control): a hand at the hip whose target, at height ``target_z`` m, is
+        above the shoulder stays there. People raise such an arm in front of them. So while the target is
+        above the shoulder, the arm hangs within [reach] lift_hang (a cosine) of straight down and the force
+        points within [reach] lift_cone (a cosine) of the arm toward the shoulder, the force's part toward
+        the shoulder is added again along the torso's forward axis made square to the arm, times [reach]
+        lift_share and a weight that grows from 0 at that cone to 1 with the force pointing straight at the
+        shoulder."""
         reach = self.reach
         sx, sy, sz = data.xpos[self.upper_arm[side]].tolist()
-        px, py, pz = data.site_xpos[self.layout.palm[side]].tolist()
+        if target_z <= sz:
+            return fx, fy, fz
+        px, py, pz = palm
         ax, ay, az = sx - px, sy - py, sz - pz                 # m, from the palm up the arm to the shoulder
         n, f = math.sqrt(ax * ax + ay * ay + az * az), math.sqrt(fx * fx + fy * fy + fz * fz)
-        if float(target[2]) <= sz or az < reach["lift_hang"] * n or f < 1e-6:
+        if az < reach["lift_hang"] * n or f < 1e-6:
             return fx, fy, fz
         ax, ay, az = ax / n, ay / n, az / n
         toward = fx * ax + fy * ay + fz * az                   # N, the force's part toward the shoulder

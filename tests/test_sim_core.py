@@ -550,14 +550,18 @@ def test_a_hanging_arm_is_raised_through_the_front():
     reaching = WholeBody(model, layout).reaching
     mujoco.mj_kinematics(model, data)                                   # arms hanging
     shoulder = data.xpos[reaching.upper_arm["L"]]
-    above, below = shoulder + [0.0, 0.0, 0.3], shoulder + [0.0, -0.3, -0.2]
-    fx, fy, fz = reaching.lift_hanging_arm(data, "L", above, 0.0, 0.0, 100.0)
+    above, below = float(shoulder[2]) + 0.3, float(shoulder[2]) - 0.2          # m, target heights
+
+    def lift(target_z, *force):
+        return reaching.lift_hanging_arm(data, "L", data.site_xpos[layout.palm["L"]].tolist(), target_z, *force)
+
+    fx, fy, fz = lift(above, 0.0, 0.0, 100.0)
     assert fy < -50.0 and fz == pytest.approx(100.0, abs=15.0) and abs(fx) < 15.0
-    assert reaching.lift_hanging_arm(data, "L", below, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
-    assert reaching.lift_hanging_arm(data, "L", above, 100.0, 0.0, 0.0) == (100.0, 0.0, 0.0)
+    assert lift(below, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
+    assert lift(above, 100.0, 0.0, 0.0) == (100.0, 0.0, 0.0)
     data.qpos[model.jnt_qposadr[model.joint("shoulder.L_x").id]] = -1.6    # the arm raised forward
     mujoco.mj_kinematics(model, data)
-    assert reaching.lift_hanging_arm(data, "L", above, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
+    assert lift(above, 0.0, 0.0, 100.0) == (0.0, 0.0, 100.0)
 
 
 def test_a_two_handed_catch_over_the_shoulder_raises_the_far_hand_from_the_hip():
