@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 12
+EPISODE_VERSION = 13
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -75,6 +75,10 @@ class Episode:
         self.reaction = float(rng.uniform(*REACTION))
         self.plan: Plan = plan(throw, config, gains=gains)
         self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
+        # the meet (planner.Meet): a standing or lunging catch's palm is at rest at the end of its swing and
+        # speeds up for longer ([transport]); a walking catch's is carried with the body ([catch])
+        meet = gains["transport"] if self.plan.walk_to is None else {**gains["catch"], "meet_top": math.inf}
+        self.meet_gains = (meet["meet_lead"], meet["meet_fraction"], meet["meet_top"])    # s, share, m/s
         self.phase = "ready"
         self.phase_log = [["ready", 0.0]]
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
@@ -168,7 +172,7 @@ class Episode:
         if self.phase == "adapting" and self.meet is None:
             self.plan = replan(self.plan, self.throw, self.shoulder_then(t), t, self.config)
         if self.phase == "adapting" and self.almost_touching():
-            self.meet = Meet.begin(t, self.grasp.ball_velocity(), self.catch["meet_lead"], self.catch["meet_fraction"])
+            self.meet = Meet.begin(t, self.grasp.ball_velocity(), *self.meet_gains)
             self.meet_state = (t, d_ball, d_com)
             self.enter("catching", t)
         self.aim_hands(t, command)
@@ -229,15 +233,15 @@ class Episode:
         return shoulder
 
     def almost_touching(self) -> bool:
-        """Whether the ball will reach the first catching palm within ``[catch] meet_lead`` s, at its
-        present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
+        """Whether the ball will reach the first catching palm within the meet's lead (``meet_gains``) s,
+        at its present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
         d, L = self.data, self.layout
         vx, vy, vz = self.grasp.ball_velocity().tolist()
         speed = math.sqrt(vx * vx + vy * vy + vz * vz)
         px, py, pz = d.site_xpos[L.palm[self.sides[0]]].tolist()
         bx, by, bz = d.qpos[L.ball_qpos:L.ball_qpos + 3].tolist()
         gap = ((px - bx) * vx + (py - by) * vy + (pz - bz) * vz) / max(speed, 1e-9)   # m, along the path
-        return 0.0 <= gap - self.throw.ball.radius <= self.catch["meet_lead"] * speed
+        return 0.0 <= gap - self.throw.ball.radius <= self.meet_gains[0] * speed
 
     def distances(self) -> tuple[float, float, float]:
         """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets

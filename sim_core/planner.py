@@ -409,7 +409,8 @@ class Meet:
     """The start of the catching phase, when the ball is almost touching the hand (thesis 4.2.1): from
     ``start`` s the palms move along the ball's direction ``u`` (3,), speeding up uniformly to ``speed``
     m/s over ``lead`` s, so the ball meets a hand already moving with it and is stopped more gently (a
-    palm at rest stops it within a few milliseconds). If the ball has not touched by 2 ``lead`` s they
+    palm at rest stops it within a few milliseconds), at about the 1.4-3.1 m/s people's hands move at
+    when the ball touches (rigs/human_ranges.toml). If the ball has not touched by 2 ``lead`` s they
     stop.
     """
 
@@ -419,11 +420,11 @@ class Meet:
     lead: float
 
     @classmethod
-    def begin(cls, t: float, ball_vel: np.ndarray, lead: float, fraction: float) -> "Meet":
+    def begin(cls, t: float, ball_vel: np.ndarray, lead: float, fraction: float, top: float) -> "Meet":
         """A meet starting at ``t`` s for a ball moving at ``ball_vel`` (3,) m/s; the palms reach
-        ``fraction`` of its speed."""
+        ``fraction`` of its speed, at most ``top`` m/s."""
         speed = float(np.linalg.norm(ball_vel))
-        return cls(t, ball_vel / max(speed, 1e-9), fraction * speed, lead)
+        return cls(t, ball_vel / max(speed, 1e-9), min(fraction * speed, top), lead)
 
     def offset(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Palm displacement (3,) m from its interception target, and velocity (3,) m/s, at ``t`` s."""

@@ -308,23 +308,40 @@ def test_a_body_not_where_it_was_planned_meets_the_ball_where_its_arm_reaches():
 
 def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
     from sim_core.planner import Meet
-    meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5)
+    meet = Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5, top=4.0)
     assert meet.speed == pytest.approx(0.5 * np.sqrt(40.0)) and np.linalg.norm(meet.u) == pytest.approx(1.0)
+    assert Meet.begin(1.0, np.array([0.0, 6.0, -2.0]), lead=0.06, fraction=0.5, top=2.5).speed == 2.5
     shift, vel = meet.offset(1.06)
     assert vel == pytest.approx(meet.speed * meet.u) and shift == pytest.approx(0.03 * meet.speed * meet.u)
     late, still = meet.offset(2.0)
     assert not still.any() and late == pytest.approx(0.09 * meet.speed * meet.u)   # ramp, then 0.06 s at speed
 
 
+def test_standing_catches_meet_the_ball_with_a_persons_hand_speed():
+    """The meet asks the palm for at most [transport] meet_top m/s over meet_lead s, which the arm follows:
+    the catching hand touches the ball at people's 1.4-3.1 m/s in most standing catches (7 of these 12
+    when it was asked for more than half the ball's speed over 0.04 s and lagged behind)."""
+    from sim_core import realism
+    from sim_core.throws import episode_seed, suite_throw
+    human = realism.human_ranges()["hand_speed_at_contact"]
+    inside = 0
+    for index in range(12):
+        r = simulate(suite_throw(94012, index, ("reach",)).throw, CatchConfig(fps=120),
+                     seed=episode_seed(94012, index))
+        assert r.outcome == "caught", r.reason
+        inside += human.contains(realism.episode_measures(r)["hand_speed_at_contact"])
+    assert inside >= 10
+
+
 def test_the_palm_meets_the_ball_moving_with_it():
-    """The catching phase starts when the ball is almost touching (gains.toml [catch] meet_lead s from the
+    """The catching phase starts when the ball is almost touching (gains.toml [transport] meet_lead s from the
     palm): at contact the palm already moves along the ball's path, and with the grasp as soft as the
     contacts the peak force stays in tens of newtons (a palm at rest with a stiffer grasp took about 75 N)."""
     ep = Episode(DEFAULT, CatchConfig(), seed=0)
     r = ep.run()
     assert r.outcome == "caught", r.reason
     start = next(p["start"] for p in r.phases if p["phase"] == "catching")
-    assert 0.0 < r.catch_time - start <= 2 * ep.catch["meet_lead"] + 1e-9
+    assert 0.0 < r.catch_time - start <= 2 * ep.meet_gains[0] + 1e-9
     assert ep.grasp.give.speed > 1.0                                       # m/s along the ball's path
     assert r.diagnostics["peak_hand_force"] < 40.0
     # the episode reports the contact bounds: 1.5 F_max (not met, docs/results.md) and 30 % of d_s
