@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 13
+EPISODE_VERSION = 14
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -233,15 +233,20 @@ class Episode:
         return shoulder
 
     def almost_touching(self) -> bool:
-        """Whether the ball will reach the first catching palm within the meet's lead (``meet_gains``) s,
-        at its present velocity (thesis 4.2.1: the catching phase starts when the ball is almost touching)."""
+        """Whether the ball, still short of the first catching palm along its path, is within the meet's
+        lead (``meet_gains``) s of flight of the nearest catching palm at its present velocity (thesis
+        4.2.1: the catching phase starts when the ball is almost touching). The distance counts, not only
+        the gap along the path: a ball rising steeply to the palms' height from a metre in front of them
+        (a bounce pass) is as near along its path as one about to touch."""
         d, L = self.data, self.layout
         vx, vy, vz = self.grasp.ball_velocity().tolist()
         speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+        ball = d.qpos[L.ball_qpos:L.ball_qpos + 3]
         px, py, pz = d.site_xpos[L.palm[self.sides[0]]].tolist()
-        bx, by, bz = d.qpos[L.ball_qpos:L.ball_qpos + 3].tolist()
+        bx, by, bz = ball.tolist()
         gap = ((px - bx) * vx + (py - by) * vy + (pz - bz) * vz) / max(speed, 1e-9)   # m, along the path
-        return 0.0 <= gap - self.throw.ball.radius <= self.meet_gains[0] * speed
+        near = min(_dist(d.site_xpos[L.palm[s]], ball) for s in self.sides)            # m, centre to palm
+        return gap >= 0.0 and near - self.throw.ball.radius <= self.meet_gains[0] * speed
 
     def distances(self) -> tuple[float, float, float]:
         """The learning state's distances (thesis 5.3.1), m: catching palms to their interception targets

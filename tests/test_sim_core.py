@@ -333,6 +333,19 @@ def test_standing_catches_meet_the_ball_with_a_persons_hand_speed():
     assert inside >= 10
 
 
+def test_a_bounce_pass_rising_toward_the_palms_is_met_only_when_near():
+    """SkillMimic clip 012 as `compare --reproduce` throws it (a basketball from its bounce 1.5 m in
+    front, rising steeply): along its path it is as near the palms' height early in its flight as a ball
+    about to touch; the meet starts when it is within the meet's lead of flight of a palm, and both hands
+    catch it (begun at the path's gap alone, the palms were drawn up along the path and missed it)."""
+    throw = ThrowSpec((0.2121, -1.504, 0.1591), (-0.722, 2.1057, 4.8995), BallSpec(0.6, 0.12))
+    ep = Episode(throw, CatchConfig(), seed=0)
+    r = ep.run()
+    assert r.strategy == "both" and r.outcome == "caught", r.reason
+    start = next(p["start"] for p in r.phases if p["phase"] == "catching")
+    assert r.catch_time - start <= 2 * ep.meet_gains[0] + 1e-9
+
+
 def test_the_palm_meets_the_ball_moving_with_it():
     """The catching phase starts when the ball is almost touching (gains.toml [transport] meet_lead s from the
     palm): at contact the palm already moves along the ball's path, and with the grasp as soft as the
