@@ -569,7 +569,6 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
     assert simulate(throw, CatchConfig(), seed=seed).outcome == "fell"
 
 
-
 def test_a_hanging_arm_is_raised_through_the_front():
     """Reaching.lift_hanging_arm: along an arm hanging straight down an upward hand force turns no hinge
     (a Jacobian-transpose singularity). With the target above the shoulder, the force's part toward the
