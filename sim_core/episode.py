@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 14
+EPISODE_VERSION = 15
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -60,6 +60,7 @@ class Episode:
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
         self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
+        self.rise_speed = gains["transport"]["rise_speed"]                              # m/s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -84,6 +85,7 @@ class Episode:
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
+        self.rise = None                  # a standing or lunging catch's rise of the hands (Rise)
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
@@ -184,11 +186,16 @@ class Episode:
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
-        on_schedule = self.phase != "ready" and self.plan.walk_to is None
+        standing = self.plan.walk_to is None
+        if standing and self.rise is None:
+            palms = {s: self.data.site_xpos[self.layout.palm[s]].copy() for s in self.sides}
+            self.rise = Rise.begin(t, palms, com, self.plan, self.rise_speed)
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
-            if on_schedule:              # just in time
-                goal, move = transport(t, s, self.plan, com, *self.transport_times)
+            if standing:                 # the hands rise, then swing just in time
+                start = self.rise.point(t, s, com, self.plan)
+                goal, move = start if self.phase == "ready" else transport(t, s, self.plan, com, *self.transport_times,
+                                                                           start=start)
                 goal, hand_vel = goal + shift, vel + move
             else:
                 goal, hand_vel = hand_goal(self.phase, s, self.plan, com) + shift, vel
@@ -359,26 +366,64 @@ def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float
     return _dist(com, target) / t_left
 
 
-def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float
-              ) -> tuple[np.ndarray, np.ndarray]:
+def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float,
+              start: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The palm's target (3,) m and its velocity (3,) m/s of a standing or lunging catch at ``t`` s: from
-    the ready pose to the interception target of ``plan_`` on a minimum-jerk schedule over ``span`` s
-    (gains.toml [transport] time), ending ``end`` s ([transport] end) before the planned interception time,
-    so the hand is fastest about 0.3 s before the ball arrives and gets there just in time, as people's
-    does. ``com`` (3,) m: the COM now; a lunge carries the ready pose and the shoulder along with it
-    (``planner.carried``).
+    ``start`` (the point (3,) m where the swing starts now and its velocity (3,) m/s: the hands' rise,
+    ``Rise.point``; None: the ready pose at rest) to the interception target of ``plan_`` on a
+    minimum-jerk schedule over ``span`` s (gains.toml [transport] time), ending ``end`` s ([transport] end)
+    before the planned interception time, so the hand is fastest about 0.3 s before the ball arrives and
+    gets there just in time, as people's does. ``com`` (3,) m: the COM now; a lunge carries the ready pose
+    and the shoulder along with it (``planner.carried``).
 
     The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance from the shoulder
     and its direction change together, so the path never comes nearer the shoulder than its two ends. A
     straight path from the ready pose in front of the chest to a ball above and beside the shoulder passes
     close by it, and the elbow, whose target follows the palm's distance (``reaching.Reaching.elbow_for``),
     folds shut and has to open again late."""
-    tau = min(max((t - (plan_.interception_time - end - span)) / span, 0.0), 1.0)
-    s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau))          # minimum jerk, 0 -> 1
-    ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span          # its rate, 1/s
+    s, ds = minimum_jerk(t, plan_.interception_time - end - span, span)
     shoulder = (plan_.geometry or geometry()).shoulder[side] + carried(plan_, com)
-    point, rate = swing(hand_goal("ready", side, plan_, com), hand_goal("adapting", side, plan_, com), shoulder, s)
-    return point, ds * rate
+    begin, moving = start if start is not None else (hand_goal("ready", side, plan_, com), np.zeros(3))
+    point, rate = swing(begin, hand_goal("adapting", side, plan_, com), shoulder, s)
+    return point, ds * rate + (1.0 - s) * moving
+
+
+class Rise:
+    """The hands' first movement in a standing or lunging catch: from where each palm is at the reaction
+    (carried along with the COM's horizontal movement since) to the ready pose in front of the chest
+    (``planner.hand_goal``), on a minimum-jerk schedule slow enough that the palm moves at most
+    ``speed`` m/s (gains.toml [transport] rise_speed). A hand snapped up to the ready pose at the
+    reaction is at its fastest then, long before the ball arrives; people's hands are fastest about
+    0.24 s before contact (rigs/human_ranges.toml), in the swing to the ball (``transport``), which
+    starts from wherever the rise has got to."""
+
+    def __init__(self, start: float, palms: dict, com: np.ndarray, span: float):
+        """From ``start`` s over ``span`` s; ``palms``: side -> where the palm was then (3,) m, the COM
+        at ``com`` (3,) m."""
+        self.start, self.palms, self.com, self.span = start, palms, com.copy(), span
+
+    @classmethod
+    def begin(cls, t: float, palms: dict, com: np.ndarray, plan_: Plan, speed: float) -> "Rise":
+        """The rise from ``t`` s of the palms ``palms`` (side -> (3,) m) toward the ready pose of
+        ``plan_``, the COM at ``com`` (3,) m: over the time a minimum-jerk move of the farther palm's
+        distance takes at peak speed ``speed`` m/s (1.875 times distance over time)."""
+        far = max(_dist(hand_goal("ready", s, plan_, com), p) for s, p in palms.items())
+        return cls(t, palms, com, max(1.875 * far / speed, 1e-3))
+
+    def point(self, t: float, side: str, com: np.ndarray, plan_: Plan) -> tuple[np.ndarray, np.ndarray]:
+        """The rising palm's target (3,) m and velocity (3,) m/s of ``side`` at ``t`` s, the COM at
+        ``com`` (3,) m."""
+        s, ds = minimum_jerk(t, self.start, self.span)
+        hang = self.palms[side] + np.array([com[0] - self.com[0], com[1] - self.com[1], 0.0])
+        ready = hand_goal("ready", side, plan_, com)
+        return hang + s * (ready - hang), ds * (ready - hang)
+
+
+def minimum_jerk(t: float, start: float, span: float) -> tuple[float, float]:
+    """The share 0-1 of a minimum-jerk move from ``start`` s over ``span`` s done at ``t`` s (0 before,
+    1 after) and its rate 1/s."""
+    tau = min(max((t - start) / span, 0.0), 1.0)
+    return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau)), 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span
 
 
 def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -198,6 +198,55 @@ def test_a_lunging_catch_moves_its_hands_just_in_time_carried_with_the_body():
     assert 0.15 <= episode_measures(r)["peak_hand_speed_lead"] <= 0.35
 
 
+def test_the_hands_rise_to_the_ready_pose_no_faster_than_rise_speed():
+    """At the reaction a standing catch's palms rise from where they hang to the ready pose on a
+    minimum-jerk schedule whose peak speed is gains.toml [transport] rise_speed (episode.Rise); the swing
+    to the ball sets out from wherever the rise has got to, with its velocity, and still ends at the
+    interception target at rest."""
+    from sim_core.episode import Rise, transport as move
+    from sim_core.planner import hand_goal
+    ep = Episode(THROW, CatchConfig(), seed=0)
+    d, com = ep.data, ep.data.subtree_com[ep.layout.pelvis].copy()
+    palms = {s: d.site_xpos[ep.layout.palm[s]].copy() for s in ep.sides}
+    rise = Rise.begin(0.2, palms, com, ep.plan, ep.rise_speed)
+    times = np.linspace(0.2, 0.2 + rise.span, 201)
+    fastest = 0.0
+    for s in ep.sides:
+        ready = hand_goal("ready", s, ep.plan, com)
+        assert rise.point(0.1, s, com, ep.plan)[0] == pytest.approx(palms[s])
+        assert rise.point(0.2 + rise.span, s, com, ep.plan)[0] == pytest.approx(ready)
+        fastest = max(fastest, *(np.linalg.norm(rise.point(t, s, com, ep.plan)[1]) for t in times))
+        h = 1e-6
+        lo, hi = (rise.point(0.25 + e, s, com, ep.plan)[0] for e in (-h, h))
+        assert rise.point(0.25, s, com, ep.plan)[1] == pytest.approx((hi - lo) / (2 * h), abs=1e-5)
+    assert fastest == pytest.approx(ep.rise_speed, rel=1e-3)        # the farther palm, at half way
+    span, end = ep.transport_times
+    t_end, side = ep.plan.interception_time - end, ep.sides[0]
+    start = rise.point(t_end - span, side, com, ep.plan)
+    assert move(t_end - span, side, ep.plan, com, span, end, start=start)[0] == pytest.approx(start[0])
+    assert move(t_end - span, side, ep.plan, com, span, end, start=start)[1] == pytest.approx(start[1])
+    done, still = move(t_end, side, ep.plan, com, span, end, start=start)
+    assert done == pytest.approx(ep.plan.hands[side]) and np.allclose(still, 0.0)
+
+
+def test_standing_catches_are_fastest_in_the_swing_to_the_ball():
+    """Simulated, the catching hand of a standing catch is fastest in its swing to the ball, 0.15-0.4 s
+    before contact, in each of these 20 throws, and inside people's 0.15-0.35 s in most: with the palms
+    snapped up to the ready pose at the reaction, 3 of them were fastest then, 0.6-0.8 s before contact,
+    and 2 at contact, out of a swing too slow for the meet."""
+    from sim_core.realism import episode_measures, human_ranges
+    from sim_core.throws import episode_seed, suite_throw
+    human = human_ranges()["peak_hand_speed_lead"]
+    leads = []
+    for index in range(20):
+        r = simulate(suite_throw(94012, index, ("reach",)).throw, CatchConfig(fps=120),
+                     seed=episode_seed(94012, index))
+        assert r.outcome == "caught", r.reason
+        leads.append(episode_measures(r)["peak_hand_speed_lead"])
+    assert all(0.15 <= lead <= 0.4 for lead in leads), leads
+    assert sum(human.contains(lead) for lead in leads) >= 16
+
+
 def test_transport_swings_about_the_shoulder_and_its_velocity_is_the_derivative():
     """episode.swing: the distance from the centre goes linearly, the direction along the great circle,
     and the rate it returns is the derivative of the point (checked by finite differences)."""
