@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 15
+EPISODE_VERSION = 16
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -90,6 +90,8 @@ class Episode:
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
         self.watch = Watch(throw.release, self.reaction, L)      # what the head looks at (gaze.Watch)
+        self.chest_geom, self.chest_body = self.model.geom("torso").id, self.model.body("torso").id
+        self.head_body = self.model.body("head").id
 
     @property
     def contact_time(self) -> float | None:
@@ -287,7 +289,21 @@ class Episode:
         grasp = self.grasp
         give = Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
                                grasp.body_velocity(self.layout.hand[side], palm) if self.meet else None)
-        return at_least(give, self.catch["give_min"])
+        give = at_least(give, self.catch["give_min"])
+        if len(self.sides) < 2:          # one hand passes beside the head and the chest
+            return give
+        ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
+        return give.clear_of(ball, self.trunk_fronts(), self.forward(), self.catch["give_clearance"])
+
+    def trunk_fronts(self) -> list[np.ndarray]:
+        """The chest's and the head's centres (3,) m, which a two-handed give keeps in front of."""
+        return [self.data.geom_xpos[self.chest_geom].copy(), self.data.xpos[self.head_body].copy()]
+
+    def forward(self) -> np.ndarray:
+        """The chest's horizontal forward unit vector (3,) (the catcher faces -Y at rest)."""
+        f = -self.data.xmat[self.chest_body].reshape(3, 3)[:, 1]
+        f[2] = 0.0
+        return f / np.linalg.norm(f)
 
     # ---- outcome ---------------------------------------------------------------------------------
 

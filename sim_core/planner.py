@@ -64,6 +64,7 @@ WALK_DEPTH = np.arange(-0.6, 0.61, 0.1)     # m, with these forward (-) or backw
 LUNGE_FOOT = 0.09, -0.04           # m, the stepping foot's start (x on the left, y): beside the hip
 BESIDE, ABOVE = 0.3, 1.75          # m, a ball this far aside of the body or this high may be met behind it
 READY_HAND = {"L": np.array([0.2, -0.3, 1.12]), "R": np.array([-0.2, -0.3, 1.12])}  # m, thesis 4.2.1
+UP = np.array([0.0, 0.0, 1.0])     # the world's vertical
 
 
 @dataclass(frozen=True)
@@ -460,6 +461,20 @@ class Give:
         u = ball_vel / speed if speed > 1e-6 else np.zeros(3)
         start = speed if palm_vel is None else max(float(palm_vel @ u), 0.25 * speed)
         return cls(palm.copy(), u, start, mass * speed**2 / (2.0 * f_max))
+
+    def clear_of(self, point: np.ndarray, fronts: list[np.ndarray], forward: np.ndarray,
+                 clearance: float) -> "Give":
+        """This give turned down so that ``point`` (3,) m, the ball between two palms, carried along it
+        ends at least ``clearance`` m in front of each of ``fronts`` (3,) m (the chest's and the head's
+        centres) along the body's horizontal ``forward`` (3,) unit vector: a ball caught with both hands in
+        front of the face is brought down in front of the chest, as people do, not into the face. Its
+        distance and speed stay; unchanged if it ends far enough in front already."""
+        end = point + self.distance * self.u
+        short = clearance - min(float((end - p) @ forward) for p in fronts)
+        if short <= 0 or self.distance <= 0:
+            return self
+        way = end + short * (forward - UP) - point
+        return replace(self, u=way / np.linalg.norm(way))
 
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Palm position (3,) m and velocity (3,) m/s ``t`` s after contact."""

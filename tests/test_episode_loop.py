@@ -1,6 +1,7 @@
 """The one simulation loop (sim_core/simulation.py): frames, the fall rule and divergence, for catches,
 walks and stands alike."""
 
+import copy
 import json
 import math
 
@@ -277,3 +278,51 @@ def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one(
 
     ep = Episode(THROW, CatchConfig(), seed=0)
     assert ep.catch["give_min"] == least
+
+
+def test_a_two_handed_give_is_turned_down_to_end_in_front_of_chest_and_head():
+    """planner.Give.clear_of: a give that would carry the ball to within ``clearance`` of the chest or
+    the head along the body's forward axis is turned down so that it ends that far in front; its
+    distance and speed stay, and a give that ends far enough in front is left as it is."""
+    from sim_core.planner import Give
+    head, chest, forward = np.array([0.0, 0.0, 1.6]), np.array([0.0, 0.0, 1.3]), np.array([0.0, -1.0, 0.0])
+    ball = np.array([0.0, -0.3, 1.6])                       # in front of the face, coming straight at it
+    give = Give(ball.copy(), np.array([0.0, 1.0, 0.0]), 2.0, 0.25)
+    turned = give.clear_of(ball, [chest, head], forward, 0.25)
+    end = ball + turned.distance * turned.u
+    assert min((end - p) @ forward for p in (chest, head)) >= 0.25 - 0.03    # the turned path is as long
+    assert turned.u[2] < -0.5 and turned.u[1] > 0                            # down and back
+    assert (turned.distance, turned.speed) == (give.distance, give.speed)
+    far = Give(np.array([0.0, -0.8, 1.6]), np.array([0.0, 1.0, 0.0]), 2.0, 0.25)
+    assert far.clear_of(far.start, [chest, head], forward, 0.25) is far
+
+
+def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
+    """Simulated, these two-handed reach catches in front of the face are given down in front of the
+    chest (gains.toml [catch] give_clearance): neither hand nor forearm touches the head while the palms
+    give with the ball. Given straight back along the ball's path (give_clearance off), a hand struck
+    the head in each of them."""
+    from sim_core.throws import episode_seed, suite_throw
+
+    class Watched(Episode):
+        """An episode that notes the head's contacts with the hands and forearms after the ball touches."""
+        hit_head = False
+
+        def follow_give(self, t, command):
+            super().follow_give(t, command)
+            m, d = self.model, self.data
+            for c in d.contact[:d.ncon]:
+                names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
+                self.hit_head |= "head" in names and any(n.startswith(("hand", "forearm")) for n in names)
+
+    straight = copy.deepcopy(load_gains())
+    straight["catch"]["give_clearance"] = -math.inf
+    hits = {"turned": 0, "straight": 0}
+    for index in (34, 37, 55, 62, 78, 84):
+        st = suite_throw(12324, index, ("reach",))
+        for way, gains in (("turned", None), ("straight", straight)):
+            ep = Watched(st.throw, CatchConfig(), episode_seed(12324, index), gains=gains)
+            result = ep.run()
+            assert result.outcome == "caught" and result.strategy == "both"
+            hits[way] += ep.hit_head
+    assert hits == {"turned": 0, "straight": 6}
