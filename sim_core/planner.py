@@ -464,11 +464,12 @@ class Give:
 
     def clear_of(self, point: np.ndarray, fronts: list[np.ndarray], forward: np.ndarray,
                  clearance: float) -> "Give":
-        """This give turned down so that ``point`` (3,) m, the ball between two palms, carried along it
-        ends at least ``clearance`` m in front of each of ``fronts`` (3,) m (the chest's and the head's
-        centres) along the body's horizontal ``forward`` (3,) unit vector: a ball caught with both hands in
-        front of the face is brought down in front of the chest, as people do, not into the face. Its
-        distance and speed stay; unchanged if it ends far enough in front already."""
+        """This give turned down when ``point`` (3,) m, the ball between two palms, carried along it would
+        end less than ``clearance`` m in front of one of ``fronts`` (3,) m (the chest's and the head's
+        centres) along the body's horizontal ``forward`` (3,) unit vector: it is aimed instead at that end
+        moved forward to ``clearance`` and down as much, with its distance and speed kept, so the ball ends
+        about that far in front. A ball caught with both hands in front of the face is brought down in
+        front of the chest, as people do, not into the face."""
         end = point + self.distance * self.u
         short = clearance - min(float((end - p) @ forward) for p in fronts)
         if short <= 0 or self.distance <= 0:
