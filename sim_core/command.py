@@ -10,13 +10,15 @@ import numpy as np
 @dataclass
 class HandTarget:
     """Where one palm should be: pos (3,) m, vel (3,) m/s, and the virtual spring kp N/m, kd N s/m;
-    normal (3,) unit vector the palm should face (None: any)."""
+    normal (3,) unit vector the palm should face (None: any); max_force N, the most its virtual force may
+    be (None: gains.toml [reach] max_hand_force)."""
 
     pos: np.ndarray
     vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     kp: float = 300.0
     kd: float = 30.0
     normal: np.ndarray | None = None
+    max_force: float | None = None
 
 
 @dataclass

@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 16
+EPISODE_VERSION = 17
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -75,6 +75,8 @@ class Episode:
         rng = np.random.default_rng(self.seed)
         self.reaction = float(rng.uniform(*REACTION))
         self.plan: Plan = plan(throw, config, gains=gains)
+        # N, the cap on a standing or lunging catch's hand force; a walk keeps [reach] max_hand_force
+        self.hand_force = gains["transport"]["max_hand_force"] if self.plan.walk_to is None else None
         self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
         # the meet (planner.Meet): a standing or lunging catch's palm is at rest at the end of its swing and
         # speeds up for longer ([transport]); a walking catch's is carried with the body ([catch])
@@ -201,7 +203,7 @@ class Episode:
                 goal, hand_vel = goal + shift, vel + move
             else:
                 goal, hand_vel = hand_goal(self.phase, s, self.plan, com) + shift, vel
-            command.hands[s] = HandTarget(goal, hand_vel, kp=kp, kd=kd, normal=normal)
+            command.hands[s] = HandTarget(goal, hand_vel, kp=kp, kd=kd, normal=normal, max_force=self.hand_force)
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
@@ -210,7 +212,7 @@ class Episode:
         pos, vel = self.grasp.give.target(t - self.contact_time)
         offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
         for s in self.sides:
-            command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd)
+            command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd, max_force=self.hand_force)
 
     def walk_target(self) -> np.ndarray:
         """Where a walking catch walks to (2,) m: its standing point until the ball touches, then where its

@@ -62,8 +62,9 @@ class Reaching:
             goal, at, np.asarray(hand.vel, float).tolist(), self._vel6[3:].tolist()))   # N, the palm's spring-damper
         fx, fy, fz = self.lift_hanging_arm(data, side, at, goal[2], fx, fy, fz)
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if norm > reach["max_hand_force"]:
-            scale = reach["max_hand_force"] / norm
+        cap = reach["max_hand_force"] if hand.max_force is None else hand.max_force
+        if norm > cap:
+            scale = cap / norm
             fx, fy, fz = fx * scale, fy * scale, fz * scale
         tau += (kin.levers(palm) @ np.array([fx, fy, fz])) * self.hand_mask[side]
         if not self.surely_clear(data, side, reach["clear_margin"]):

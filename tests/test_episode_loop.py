@@ -326,3 +326,20 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
             assert result.outcome == "caught" and result.strategy == "both"
             hits[way] += ep.hit_head
     assert hits == {"turned": 0, "straight": 6}
+
+
+def test_a_standing_catch_caps_its_hand_force_higher_than_a_walk():
+    """A standing or lunging catch's hand targets carry gains.toml [transport] max_hand_force, above
+    [reach]'s, so a palm held out high keeps up with its meet; a walking catch's carry none and keep
+    [reach]'s, with which walking catches fall less."""
+    from sim_core.throws import episode_seed, suite_throw
+    gains = load_gains()
+    assert gains["transport"]["max_hand_force"] > gains["reach"]["max_hand_force"]
+    standing = Episode(THROW, CatchConfig(), seed=0)
+    assert standing.plan.walk_to is None and standing.hand_force == gains["transport"]["max_hand_force"]
+    for index in range(30):
+        st = suite_throw(4321, index, ("walk",))
+        walking = Episode(st.throw, CatchConfig(), episode_seed(4321, index))
+        if walking.plan.walk_to is not None:
+            break
+    assert walking.plan.walk_to is not None and walking.hand_force is None
