@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 17
+EPISODE_VERSION = 18
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -59,8 +59,14 @@ class Episode:
         self.phase_gains = phase_gains(gains)
         self.catch, self.ends = gains["catch"], gains["episode"]
         self.arrive_before = gains["plan"]["arrive_before"]
-        self.transport_times = (gains["transport"]["time"], gains["transport"]["end"])    # s, s
-        self.rise_speed = gains["transport"]["rise_speed"]                              # m/s
+        transport = gains["transport"]
+        self.transport_times = (transport["time"], transport["end"])    # s, s
+        self.rise_speed = transport["rise_speed"]                       # m/s
+        self.late_margin = transport["late_margin"]                     # m
+        # N, the cap on a catching hand's force (above [reach]'s, so a palm held out high keeps up)
+        self.hand_force = transport["max_hand_force"]
+        # the meet (planner.Meet): the palm is at rest at the end of its swing and speeds up to meet the ball
+        self.meet_gains = (transport["meet_lead"], transport["meet_fraction"], transport["meet_top"])  # s, share, m/s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -75,19 +81,14 @@ class Episode:
         rng = np.random.default_rng(self.seed)
         self.reaction = float(rng.uniform(*REACTION))
         self.plan: Plan = plan(throw, config, gains=gains)
-        # N, the cap on a standing or lunging catch's hand force; a walk keeps [reach] max_hand_force
-        self.hand_force = gains["transport"]["max_hand_force"] if self.plan.walk_to is None else None
         self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
-        # the meet (planner.Meet): a standing or lunging catch's palm is at rest at the end of its swing and
-        # speeds up for longer ([transport]); a walking catch's is carried with the body ([catch])
-        meet = gains["transport"] if self.plan.walk_to is None else {**gains["catch"], "meet_top": math.inf}
-        self.meet_gains = (meet["meet_lead"], meet["meet_fraction"], meet["meet_top"])    # s, share, m/s
         self.phase = "ready"
         self.phase_log = [["ready", 0.0]]
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
         self.meet = None                  # the hands' meet of the ball, from "almost touching" to contact
         self.meet_state = None            # (t, d_ball, d_com) when the meet began
-        self.rise = None                  # a standing or lunging catch's rise of the hands (Rise)
+        self.rise = None                  # the rise of the hands to the ready pose (Rise)
+        self.late_from = None             # s: when a walking catch found itself late (swing_times)
         self.arrival = Arrival()          # the reward's tests
         self.grasp = Grasp(self.sim, self.sides, throw.ball.mass, self.on_contact)
         self.hand_bodies = [L.hand[s] for s in self.sides]
@@ -184,26 +185,49 @@ class Episode:
         self.aim_hands(t, command)
 
     def aim_hands(self, t: float, command: Command) -> None:
-        """The hands' targets of the present phase before contact (``transport`` for a standing or lunging
-        catch, ``planner.hand_goal`` for a walking one), moved along the ball's path during a meet."""
+        """The hands' targets of the present phase before contact: they rise to the ready pose (``Rise``),
+        then swing to the ball just in time (``transport``, ``swing_times``), moved along the ball's path
+        during a meet. A walking catch with both hands follows the phases' targets (``planner.hand_goal``)
+        instead: its far palm crosses the body to a ball beside the head (SkillMimic clip 021), and swung
+        about its own shoulder it stalled in front of the chest."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
         com = self.data.subtree_com[self.layout.pelvis]
-        standing = self.plan.walk_to is None
-        if standing and self.rise is None:
+        if self.rise is None:
             palms = {s: self.data.site_xpos[self.layout.palm[s]].copy() for s in self.sides}
             self.rise = Rise.begin(t, palms, com, self.plan, self.rise_speed)
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
-            if standing:                 # the hands rise, then swing just in time
-                start = self.rise.point(t, s, com, self.plan)
-                goal, move = start if self.phase == "ready" else transport(t, s, self.plan, com, *self.transport_times,
-                                                                           start=start)
-                goal, hand_vel = goal + shift, vel + move
+            if self.plan.walk_to is not None and len(self.sides) > 1:
+                goal, move = hand_goal(self.phase, s, self.plan, com), np.zeros(3)
             else:
-                goal, hand_vel = hand_goal(self.phase, s, self.plan, com) + shift, vel
-            command.hands[s] = HandTarget(goal, hand_vel, kp=kp, kd=kd, normal=normal, max_force=self.hand_force)
+                start = self.rise.point(t, s, com, self.plan)
+                goal, move = start if self.phase == "ready" else transport(t, s, self.plan, com,
+                                                                           *self.swing_times(t), start=start)
+            command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal,
+                                          max_force=self.hand_force)
+
+    def swing_times(self, t: float) -> tuple[float, float]:
+        """(span s, end s) of the swing to the ball (``transport``) at ``t`` s: gains.toml [transport]
+        time and end, unless the body is a walking catch that is running late (``running_late``): from the
+        first tick it is, its swing sets out at once and takes the time left. A walk that stops short
+        leaves the arm reaching its farthest, and set out this early the palm and the trunk's lean get
+        there in time (docs/realism.md)."""
+        span, end = self.transport_times
+        if self.plan.walk_to is None:
+            return span, end
+        if self.late_from is None and self.meet is None and self.running_late(t):
+            self.late_from = t
+        if self.late_from is None:
+            return span, end
+        return max(span, self.plan.interception_time - end - self.late_from), end
+
+    def running_late(self, t: float) -> bool:
+        """Whether the catching hand's palm target lies more than [transport] late_margin m beyond the
+        arm's reach from where its shoulder will be at the interception time (``shoulder_then``)."""
+        reach = (self.plan.geometry or geometry()).reach
+        return _dist(self.plan.hands[self.sides[0]], self.shoulder_then(t)) > reach + self.late_margin
 
     def follow_give(self, t: float, command: Command) -> None:
         """After contact: the palms follow the give (``planner.Give``), keeping their planned spacing."""
@@ -386,13 +410,13 @@ def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float
 
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float,
               start: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The palm's target (3,) m and its velocity (3,) m/s of a standing or lunging catch at ``t`` s: from
+    """The palm's target (3,) m and its velocity (3,) m/s of a catch at ``t`` s: from
     ``start`` (the point (3,) m where the swing starts now and its velocity (3,) m/s: the hands' rise,
     ``Rise.point``; None: the ready pose at rest) to the interception target of ``plan_`` on a
     minimum-jerk schedule over ``span`` s (gains.toml [transport] time), ending ``end`` s ([transport] end)
     before the planned interception time, so the hand is fastest about 0.3 s before the ball arrives and
-    gets there just in time, as people's does. ``com`` (3,) m: the COM now; a lunge carries the ready pose
-    and the shoulder along with it (``planner.carried``).
+    gets there just in time, as people's does. ``com`` (3,) m: the COM now; a lunge or a walk carries the
+    ready pose and the shoulder along with it (``planner.carried``).
 
     The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance from the shoulder
     and its direction change together, so the path never comes nearer the shoulder than its two ends. A
@@ -407,7 +431,7 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
 
 
 class Rise:
-    """The hands' first movement in a standing or lunging catch: from where each palm is at the reaction
+    """The hands' first movement in a catch: from where each palm is at the reaction
     (carried along with the COM's horizontal movement since) to the ready pose in front of the chest
     (``planner.hand_goal``), on a minimum-jerk schedule slow enough that the palm moves at most
     ``speed`` m/s (gains.toml [transport] rise_speed). A hand snapped up to the ready pose at the

@@ -328,18 +328,55 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
     assert hits == {"turned": 0, "straight": 6}
 
 
-def test_a_standing_catch_caps_its_hand_force_higher_than_a_walk():
-    """A standing or lunging catch's hand targets carry gains.toml [transport] max_hand_force, above
-    [reach]'s, so a palm held out high keeps up with its meet; a walking catch's carry none and keep
-    [reach]'s, with which walking catches fall less."""
+def test_a_catching_hand_is_capped_higher_than_a_reach():
+    """A catch's hand targets carry gains.toml [transport] max_hand_force, above [reach]'s, so a palm held
+    out high keeps up with its meet: standing and walking catches alike."""
     from sim_core.throws import episode_seed, suite_throw
     gains = load_gains()
     assert gains["transport"]["max_hand_force"] > gains["reach"]["max_hand_force"]
     standing = Episode(THROW, CatchConfig(), seed=0)
     assert standing.plan.walk_to is None and standing.hand_force == gains["transport"]["max_hand_force"]
-    for index in range(30):
-        st = suite_throw(4321, index, ("walk",))
-        walking = Episode(st.throw, CatchConfig(), episode_seed(4321, index))
-        if walking.plan.walk_to is not None:
-            break
-    assert walking.plan.walk_to is not None and walking.hand_force is None
+    walking = next(ep for ep in (Episode(suite_throw(4321, i, ("walk",)).throw, CatchConfig(), episode_seed(4321, i))
+                                 for i in range(30)) if ep.plan.walk_to is not None)
+    assert walking.hand_force == gains["transport"]["max_hand_force"]
+
+
+def test_walking_catches_are_fastest_in_the_swing_to_the_ball():
+    """Simulated, a walking catch's hand is fastest in its swing to the ball: inside people's 0.15-0.35 s
+    before contact in 13 of these 18 catches, 0.44-0.51 s in the 5 that ran late and set out at once.
+    Walking to the reaching phase's target, the hand was fastest as that phase began, 0.7-0.8 s before
+    contact, in 16 of them, and inside people's range in 1."""
+    from sim_core.realism import episode_measures, human_ranges
+    from sim_core.throws import episode_seed, suite_throw
+    human = human_ranges()["peak_hand_speed_lead"]
+    leads = []
+    for index in range(24):
+        r = simulate(suite_throw(94013, index, ("walk",)).throw, CatchConfig(fps=120),
+                     seed=episode_seed(94013, index))
+        if r.outcome == "caught":
+            leads.append(episode_measures(r)["peak_hand_speed_lead"])
+    assert len(leads) >= 12, leads
+    assert sum(human.contains(lead) for lead in leads) >= 0.6 * len(leads), leads
+
+
+def test_a_walking_catch_running_late_sets_out_on_its_swing_at_once():
+    """Episode.swing_times: a walking catch takes [transport] time and end while its shoulder will reach
+    the palm target; from the first tick its target lies more than late_margin beyond the arm's reach, it
+    swings over the time left to the end of the swing, and keeps that once its shoulder has caught up."""
+    from sim_core.throws import episode_seed, suite_throw
+    ep = next(ep for ep in (Episode(suite_throw(4321, i, ("walk",)).throw, CatchConfig(), episode_seed(4321, i))
+                            for i in range(30)) if ep.plan.walk_to is not None)
+    span, end = ep.transport_times
+    late = [True]
+    ep.running_late = lambda t: late[0]
+    ep.phase = "reaching"
+    t = ep.plan.interception_time - 0.8
+    late[0] = False
+    assert ep.swing_times(t) == (span, end) and ep.late_from is None
+    late[0] = True
+    assert ep.swing_times(t) == pytest.approx((0.8 - end, end))
+    late[0] = False
+    assert ep.swing_times(t + 0.1) == pytest.approx((0.8 - end, end))
+    standing = Episode(THROW, CatchConfig(), seed=0)
+    standing.running_late = lambda t: True
+    assert standing.swing_times(0.5) == (span, end)

@@ -12,8 +12,8 @@ time to arrive breaking ties. Seeds 1000 and up are for tuning; tests and docs u
     .venv/bin/python tools/tune.py --objective heading --param walk.turn_per_step=0.15:0.5 ... --n 12 --seed 1000
 
     .venv/bin/python tools/tune.py --objective hurry --param hurry.speed=0.7:1.6 ... --n 12 --seed 1000
-    .venv/bin/python tools/tune.py --objective contact --tier reach --tier step --param catch.meet_lead=0.02:0.08 \\
-        --param catch.meet_fraction=0.2:0.8 --n 100 --seed 1006
+    .venv/bin/python tools/tune.py --objective contact --tier reach --tier step --param transport.meet_lead=0.02:0.08 \\
+        --param transport.meet_fraction=0.2:0.8 --n 100 --seed 1006
 
 (``heading``: walks to random targets that also end facing a random heading within +-90 deg; ``hurry``:
 the hurried walks of catchers to standing points 0.4-1.2 m aside, scored by the share that comes near,
