@@ -36,11 +36,13 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 18
+EPISODE_VERSION = 19
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
 TRAVEL_BOUND = 0.3         # and hand travel within this fraction of d_s
+FORWARD = np.array([0.0, -1.0, 0.0])   # the way the catcher faces (-Y)
+WIDE_SWING = -0.5          # cosine: a walking catch's swing turning wider than 120 degrees passes FORWARD
 
 
 class Episode:
@@ -188,8 +190,8 @@ class Episode:
         """The hands' targets of the present phase before contact: they rise to the ready pose (``Rise``),
         then swing to the ball just in time (``transport``, ``swing_times``), moved along the ball's path
         during a meet. A walking catch with both hands follows the phases' targets (``planner.hand_goal``)
-        instead: its far palm crosses the body to a ball beside the head (SkillMimic clip 021), and swung
-        about its own shoulder it stalled in front of the chest."""
+        instead: its far palm crosses the body to a ball beside the head, and swung there it came late
+        (SkillMimic clip 021: caught, but 29 cm from the person's pose instead of 21 cm)."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
@@ -422,11 +424,18 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     and its direction change together, so the path never comes nearer the shoulder than its two ends. A
     straight path from the ready pose in front of the chest to a ball above and beside the shoulder passes
     close by it, and the elbow, whose target follows the palm's distance (``reaching.Reaching.elbow_for``),
-    folds shut and has to open again late."""
+    folds shut and has to open again late.
+
+    A walking catch's swing may set out from a hanging arm (``Episode.swing_times``), toward a palm target
+    above and behind the shoulder until the walk gets under it (a high ball met walking back); along the
+    great circle the arm went out to the side and back, where it could not lift, and missed the high
+    balls of the catchability map (docs/results.md). Turning wider than 120 degrees it passes straight
+    ahead of the shoulder instead. Standing and lunging catches keep the great circle, on which their
+    step tier caught a little more (docs/realism.md)."""
     s, ds = minimum_jerk(t, plan_.interception_time - end - span, span)
     shoulder = (plan_.geometry or geometry()).shoulder[side] + carried(plan_, com)
     begin, moving = start if start is not None else (hand_goal("ready", side, plan_, com), np.zeros(3))
-    point, rate = swing(begin, hand_goal("adapting", side, plan_, com), shoulder, s)
+    point, rate = swing(begin, hand_goal("adapting", side, plan_, com), shoulder, s, ahead=plan_.walk_to is not None)
     return point, ds * rate + (1.0 - s) * moving
 
 
@@ -468,22 +477,45 @@ def minimum_jerk(t: float, start: float, span: float) -> tuple[float, float]:
     return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau)), 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / span
 
 
-def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float, ahead: bool = False
+          ) -> tuple[np.ndarray, np.ndarray]:
     """The point (3,) m a fraction ``s`` (0-1) of the way from ``start`` to ``end`` (3,) m about
-    ``centre`` (3,) m, its distance from the centre interpolated linearly and its direction along the great
-    circle, and its derivative d point / d s (3,) m."""
+    ``centre`` (3,) m, and its derivative d point / d s (3,) m: its distance from the centre interpolated
+    linearly, its direction along the great circle or, with ``ahead`` and a turn wider than WIDE_SWING,
+    along two arcs through straight ahead of the centre (FORWARD), as people raise an arm to a ball above
+    them."""
     a, b = start - centre, end - centre
     ra, rb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
     ua, ub = a / ra, b / rb
-    angle = math.acos(min(max(float(ua @ ub), -1.0), 1.0))
     r, dr = ra + s * (rb - ra), rb - ra
-    if angle < 1e-6:
-        u, du = ua + s * (ub - ua), ub - ua
+    if ahead and float(ua @ ub) < WIDE_SWING:
+        first, second = _angle(ua, FORWARD), _angle(FORWARD, ub)
+        at = s * (first + second)
+        if at <= first:
+            u, du = _arc(ua, FORWARD, at / first)
+            du = du * (first + second) / first
+        else:
+            u, du = _arc(FORWARD, ub, (at - first) / second)
+            du = du * (first + second) / second
     else:
-        sin = math.sin(angle)
-        u = (math.sin((1.0 - s) * angle) * ua + math.sin(s * angle) * ub) / sin
-        du = angle * (-math.cos((1.0 - s) * angle) * ua + math.cos(s * angle) * ub) / sin
+        u, du = _arc(ua, ub, s)
     return centre + r * u, dr * u + r * du
+
+
+def _angle(ua: np.ndarray, ub: np.ndarray) -> float:
+    """rad between the unit vectors ``ua`` and ``ub`` (3,)."""
+    return math.acos(min(max(float(ua @ ub), -1.0), 1.0))
+
+
+def _arc(ua: np.ndarray, ub: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """The unit vector (3,) a fraction ``s`` (0-1) of the way from ``ua`` to ``ub`` (3,) along the great
+    circle, and its derivative d u / d s (3,)."""
+    angle = _angle(ua, ub)
+    if angle < 1e-6:
+        return ua + s * (ub - ua), ub - ua
+    sin = math.sin(angle)
+    return ((math.sin((1.0 - s) * angle) * ua + math.sin(s * angle) * ub) / sin,
+            angle * (-math.cos((1.0 - s) * angle) * ua + math.cos(s * angle) * ub) / sin)
 
 
 def at_least(give: Give, least: float) -> Give:

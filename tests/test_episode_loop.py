@@ -264,6 +264,26 @@ def test_transport_swings_about_the_shoulder_and_its_velocity_is_the_derivative(
     assert swing(a, b, centre, 1.0)[0] == pytest.approx(b)
 
 
+def test_a_wide_swing_ahead_raises_the_arm_through_the_front():
+    """episode.swing with ``ahead`` (a walking catch's): from a hanging arm to a palm target above and
+    behind the shoulder the path passes straight ahead of it, where the great circle goes out to the
+    side and back; the rate is still the derivative, and narrower swings keep the great circle."""
+    from sim_core.episode import FORWARD, swing
+    centre = np.array([-0.19, 0.0, 1.43])
+    hang, high = centre + np.array([0.0, -0.16, -0.66]), centre + np.array([-0.35, 0.43, 0.54])
+    ahead = [swing(hang, high, centre, s, ahead=True)[0] - centre for s in np.linspace(0, 1, 41)]
+    around = [swing(hang, high, centre, s)[0] - centre for s in np.linspace(0, 1, 41)]
+    assert max(p @ FORWARD for p in ahead) > 0.67          # straight ahead, the arm's length out
+    assert max(p @ FORWARD for p in around) < 0.2          # out to the side and back
+    for s in (0.1, 0.4, 0.8):
+        h = 1e-6
+        p, dp = swing(hang, high, centre, s, ahead=True)
+        lo, hi = swing(hang, high, centre, s - h, ahead=True)[0], swing(hang, high, centre, s + h, ahead=True)[0]
+        assert dp == pytest.approx((hi - lo) / (2 * h), abs=1e-4)
+    near = centre + np.array([-0.3, -0.4, 0.2])
+    assert swing(hang, near, centre, 0.5, ahead=True)[0] == pytest.approx(swing(hang, near, centre, 0.5)[0])
+
+
 def test_the_give_is_at_least_give_min_and_only_longer_than_the_work_energy_one():
     """After contact the palm gives over m v^2 / (2 F_max) (thesis Eq. 4.2), or gains.toml [catch]
     give_min if that is longer (episode.at_least): a longer give stops the ball with less force."""
