@@ -488,8 +488,8 @@ def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float, ahea
     ra, rb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
     ua, ub = a / ra, b / rb
     r, dr = ra + s * (rb - ra), rb - ra
-    if ahead and float(ua @ ub) < WIDE_SWING:
-        first, second = _angle(ua, FORWARD), _angle(FORWARD, ub)
+    first, second = _angle(ua, FORWARD), _angle(FORWARD, ub)
+    if ahead and float(ua @ ub) < WIDE_SWING and min(first, second) > 1e-6:
         at = s * (first + second)
         if at <= first:
             u, du = _arc(ua, FORWARD, at / first)
