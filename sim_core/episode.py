@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 20
+EPISODE_VERSION = 19
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -67,10 +67,8 @@ class Episode:
         self.late_margin = transport["late_margin"]                     # m
         # N, the cap on a catching hand's force (above [reach]'s, so a palm held out high keeps up)
         self.hand_force = transport["max_hand_force"]
-        # the meet: its lead starts the catching phase (almost_touching); a swung palm arrives moving at its
-        # speed (Arrive), a palm on the phases' targets speeds up to it from there (planner.Meet)
+        # the meet (planner.Meet): the palm is at rest at the end of its swing and speeds up to meet the ball
         self.meet_gains = (transport["meet_lead"], transport["meet_fraction"], transport["meet_top"])  # s, share, m/s
-        self.blend = transport["blend"]                                 # s
         if schedule is None and config.schedule == "policy":
             schedule = policy_schedule(config.policy)    # ValueError naming the file if it is bad
         self.schedule = schedule or FixedSchedule(**gains["schedule"])
@@ -86,7 +84,6 @@ class Episode:
         self.reaction = float(rng.uniform(*REACTION))
         self.plan: Plan = plan(throw, config, gains=gains)
         self.sides = () if self.plan.declined else sides_of(self.plan.strategy)
-        self.arrive = Arrive.of(throw, self.plan, self.meet_gains, self.blend, self.transport_times[1])
         self.phase = "ready"
         self.phase_log = [["ready", 0.0]]
         self.stop_at = None               # (2,) m: where a walking catch stops, from contact on (walk_target)
@@ -191,11 +188,10 @@ class Episode:
 
     def aim_hands(self, t: float, command: Command) -> None:
         """The hands' targets of the present phase before contact: they rise to the ready pose (``Rise``),
-        then swing to the ball just in time and arrive moving with it (``transport``, ``swing_times``,
-        ``Arrive``). A walking catch with both hands follows the phases' targets (``planner.hand_goal``)
-        instead, moved along the ball's path during a meet (``planner.Meet``): its far palm crosses the body
-        to a ball beside the head, and swung there it came late (SkillMimic clip 021: caught, but 29 cm
-        from the person's pose instead of 21 cm)."""
+        then swing to the ball just in time (``transport``, ``swing_times``), moved along the ball's path
+        during a meet. A walking catch with both hands follows the phases' targets (``planner.hand_goal``)
+        instead: its far palm crosses the body to a ball beside the head, and swung there it came late
+        (SkillMimic clip 021: caught, but 29 cm from the person's pose instead of 21 cm)."""
         shift, vel = self.meet.offset(t) if self.meet else (np.zeros(3), np.zeros(3))
         command.com_gains = self.phase_gains[self.phase]["com"]
         kp, kd = self.phase_gains[self.phase]["hand"]
@@ -206,12 +202,13 @@ class Episode:
         for s in self.sides:
             normal = self.plan.normals[s] if self.phase != "ready" else None
             if self.plan.walk_to is not None and len(self.sides) > 1:
-                goal, move = hand_goal(self.phase, s, self.plan, com) + shift, vel
+                goal, move = hand_goal(self.phase, s, self.plan, com), np.zeros(3)
             else:
                 start = self.rise.point(t, s, com, self.plan)
                 goal, move = start if self.phase == "ready" else transport(t, s, self.plan, com,
-                                                                           *self.swing_times(t), start, self.arrive)
-            command.hands[s] = HandTarget(goal, move, kp=kp, kd=kd, normal=normal, max_force=self.hand_force)
+                                                                           *self.swing_times(t), start=start)
+            command.hands[s] = HandTarget(goal + shift, vel + move, kp=kp, kd=kd, normal=normal,
+                                          max_force=self.hand_force)
 
     def swing_times(self, t: float) -> tuple[float, float]:
         """(span s, end s) of the swing to the ball (``transport``) at ``t`` s: gains.toml [transport]
@@ -413,52 +410,15 @@ def pace(com: np.ndarray, target: np.ndarray, t_left: float, contact_time: float
     return _dist(com, target) / t_left
 
 
-@dataclass(frozen=True)
-class Arrive:
-    """How a swung palm arrives at its interception target: moving with the ball at ``velocity`` (3,) m/s
-    (the meet's speed: gains.toml [transport] meet_fraction of the ball's speed there, at most meet_top,
-    along its path), that velocity blended into the swing over its last ``blend`` s ([transport] blend) and
-    kept for ``coast`` s after the swing ends, then held (a ball that has not touched by then is missed).
-    Swung to rest at the target, the hand stopped there and set out again along the ball's path, its
-    speed falling to about 0.15 m/s just before contact where people's stays above 0.5 m/s
-    (rigs/human_ranges.toml least_hand_speed; docs/realism.md)."""
-
-    velocity: np.ndarray
-    blend: float
-    coast: float
-
-    @classmethod
-    def of(cls, throw: ThrowSpec, plan_: Plan, meet_gains: tuple, blend: float, end: float) -> "Arrive":
-        """The arrival of ``plan_``'s palms for ``throw``: ``meet_gains`` (lead s, fraction, top m/s), the
-        swing ending ``end`` s before the interception; it coasts to the interception and two leads on."""
-        lead, fraction, top = meet_gains
-        ball = throw.velocity_at(plan_.interception_time)
-        speed = float(np.linalg.norm(ball))
-        return cls(ball / max(speed, 1e-9) * min(fraction * speed, top), blend, end + 2.0 * lead)
-
-    def weight(self, t: float, finish: float) -> tuple[float, float]:
-        """(h s, dh/dt) at ``t`` s for a swing that ends at ``finish`` s: the velocity's share of the path
-        is h ``velocity``, a quintic over the last ``blend`` s, h = blend tau^3 (-4 + 7 tau - 3 tau^2),
-        that starts and ends with no acceleration, h 0 at both ends and its rate rising from 0 to 1."""
-        tau = min(max((t - finish + self.blend) / self.blend, 0.0), 1.0)
-        t2 = tau * tau
-        return self.blend * t2 * tau * (-4.0 + tau * (7.0 - 3.0 * tau)), t2 * (-12.0 + tau * (28.0 - 15.0 * tau))
-
-
 def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, end: float,
-              start: tuple[np.ndarray, np.ndarray] | None = None, arrive: Arrive | None = None
-              ) -> tuple[np.ndarray, np.ndarray]:
+              start: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The palm's target (3,) m and its velocity (3,) m/s of a catch at ``t`` s: from
     ``start`` (the point (3,) m where the swing starts now and its velocity (3,) m/s: the hands' rise,
     ``Rise.point``; None: the ready pose at rest) to the interception target of ``plan_`` on a
     minimum-jerk schedule over ``span`` s (gains.toml [transport] time), ending ``end`` s ([transport] end)
     before the planned interception time, so the hand is fastest about 0.3 s before the ball arrives and
-    gets there just in time, as people's does. With ``arrive`` the palm ends the swing moving with the
-    ball: the swing aims ``end`` s of that velocity up the ball's path from the target, adds the velocity
-    over its last part (``Arrive.weight``) and goes on at it, so the palm passes the interception target
-    at the interception time moving with the ball (None: at rest on the target from the swing's end).
-    ``com`` (3,) m: the COM now; a lunge or a walk carries the ready pose and the shoulder along with it
-    (``planner.carried``).
+    gets there just in time, as people's does. ``com`` (3,) m: the COM now; a lunge or a walk carries the
+    ready pose and the shoulder along with it (``planner.carried``).
 
     The palm swings about its shoulder (``swing``, ``Geometry.shoulder``): its distance from the shoulder
     and its direction change together, so the path never comes nearer the shoulder than its two ends. A
@@ -472,21 +432,11 @@ def transport(t: float, side: str, plan_: Plan, com: np.ndarray, span: float, en
     balls of the catchability map (docs/results.md). Turning wider than 120 degrees it passes straight
     ahead of the shoulder instead. Standing and lunging catches keep the great circle, on which their
     step tier caught a little more (docs/realism.md)."""
-    finish = plan_.interception_time - end                 # s, when the swing is done
-    s, ds = minimum_jerk(t, finish - span, span)
+    s, ds = minimum_jerk(t, plan_.interception_time - end - span, span)
     shoulder = (plan_.geometry or geometry()).shoulder[side] + carried(plan_, com)
     begin, moving = start if start is not None else (hand_goal("ready", side, plan_, com), np.zeros(3))
-    goal = hand_goal("adapting", side, plan_, com)
-    if arrive is None:
-        point, rate = swing(begin, goal, shoulder, s, ahead=plan_.walk_to is not None)
-        return point, ds * rate + (1.0 - s) * moving
-    goal = goal - end * arrive.velocity
-    if t >= finish:
-        on = t - finish < arrive.coast
-        return goal + min(t - finish, arrive.coast) * arrive.velocity, arrive.velocity * on
-    point, rate = swing(begin, goal, shoulder, s, ahead=plan_.walk_to is not None)
-    h, dh = arrive.weight(t, finish)
-    return point + h * arrive.velocity, ds * rate + (1.0 - s) * moving + dh * arrive.velocity
+    point, rate = swing(begin, hand_goal("adapting", side, plan_, com), shoulder, s, ahead=plan_.walk_to is not None)
+    return point, ds * rate + (1.0 - s) * moving
 
 
 class Rise:

@@ -25,8 +25,8 @@ from .model import RIGS
 from .rotations import rotate
 
 HUMAN_RANGES = RIGS / "human_ranges.toml"
-MEASURES = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "least_hand_speed", "give_m",
-            "give_s", "foot_skate_m", "gaze_error_deg")
+MEASURES = ("reaction_time", "peak_hand_speed_lead", "hand_speed_at_contact", "give_m", "give_s",
+            "foot_skate_m", "gaze_error_deg")
 
 MEASURE_FPS = 120.0        # frames/s at which eval records its takes: the hands' last 40 ms before contact
                            # (planner.Meet) vanish between frames at 30 frames/s
@@ -36,7 +36,6 @@ REST_SPEED = 0.20          # m/s, a hand slower than this relative to the pelvis
 STOP_SHARE = 0.5           # and so has one at a local minimum of its speed below this share of its peak
 FLAT_HEIGHT = 0.01         # m, a foot within this of its height at frame 0 stands on the floor
 FLAT_SECONDS = 0.1         # s, the shortest stance that counts for foot skate
-APPROACH_SECONDS = 0.15    # s before contact over which the hand's least speed is taken (least_hand_speed)
 SOLE = (0.0, -0.08, -0.07)  # m, the middle of the sole in a foot body's frame (the foot box, catcher.xml)
 FORWARD = (0.0, -1.0, 0.0)  # the head's forward axis in its own frame (the catcher faces -Y at rest)
 
@@ -144,18 +143,6 @@ def hand_speed_at_contact(times: np.ndarray, hand: np.ndarray, catch_time: float
     return float(speeds(times, hand)[c])
 
 
-def least_hand_speed(times: np.ndarray, hand: np.ndarray, catch_time: float) -> float | None:
-    """m/s, the catching hand's lowest world speed ``hand`` (F, 3) m over the frame intervals that end in
-    the APPROACH_SECONDS s before contact (up to the last frame at or before it): a hand that comes to a
-    stop before it meets the ball reads near 0."""
-    times = np.asarray(times, float)
-    c = contact_frame(times, catch_time)
-    lo = max(first_index(times > catch_time - APPROACH_SECONDS) or 1, 1)
-    if c < lo:
-        return None
-    return float(speeds(times, hand)[lo:c + 1].min())
-
-
 def give(times: np.ndarray, hand: np.ndarray, pelvis: np.ndarray, pelvis_quat: np.ndarray,
          catch_time: float) -> tuple[float | None, float | None]:
     """(give_m m, give_s s): the catching hand's largest distance, relative to the pelvis frame, from
@@ -244,7 +231,6 @@ def take_measures(times: np.ndarray, body_names, body_pos: np.ndarray, body_quat
     start = out["reaction_time"] or 0.0
     out["peak_hand_speed_lead"] = peak_hand_speed_lead(times, hand, catch_time, start)
     out["hand_speed_at_contact"] = hand_speed_at_contact(times, hand, catch_time)
-    out["least_hand_speed"] = least_hand_speed(times, hand, catch_time)
     out["give_m"], out["give_s"] = give(times, hand, part["pelvis"], quat["pelvis"], catch_time)
     first = first_index(times >= start) or 0
     out["gaze_error_deg"] = gaze_error(part["head"], quat["head"], ball_pos, slice(first, c + 1))

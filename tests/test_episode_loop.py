@@ -264,32 +264,6 @@ def test_transport_swings_about_the_shoulder_and_its_velocity_is_the_derivative(
     assert swing(a, b, centre, 1.0)[0] == pytest.approx(b)
 
 
-def test_a_swung_palm_passes_its_target_at_the_interception_moving_with_the_ball():
-    """episode.transport with an Arrive: the target's velocity is the derivative of its position, the
-    palm ends its swing moving at the arrival velocity with no jump, passes the interception target at
-    the interception time and holds once it has coasted."""
-    from sim_core.episode import Arrive, transport
-    from sim_core.planner import hand_goal, plan
-    from sim_core.throws import ThrowSpec
-    throw = ThrowSpec.aimed([0.0, -6.0, 1.6], [0.4, 0.0, 1.3], 1.0)
-    p = plan(throw, CatchConfig())
-    side = p.strategy[0].upper() if p.strategy != "both" else "L"
-    com = p.interception_com.copy()
-    span, end = 0.42, 0.033
-    arrive = Arrive.of(throw, p, (0.073, 0.43, 2.87), 0.29, end)
-    at = lambda t: transport(t, side, p, com, span, end, arrive=arrive)
-    t_int = p.interception_time
-    for t in np.linspace(t_int - end - span + 0.01, t_int + 0.1, 13):
-        pos, vel = at(t)
-        h = 1e-6
-        assert vel == pytest.approx((at(t + h)[0] - at(t - h)[0]) / (2 * h), abs=1e-4)
-    finish = t_int - end
-    assert at(finish - 1e-9)[1] == pytest.approx(arrive.velocity, abs=1e-5)
-    assert at(t_int)[0] == pytest.approx(hand_goal("adapting", side, p, com))
-    assert at(finish + arrive.coast + 0.1)[1] == pytest.approx(np.zeros(3))
-    assert np.linalg.norm(arrive.velocity) == pytest.approx(min(0.43 * np.linalg.norm(throw.velocity_at(t_int)), 2.87))
-
-
 def test_a_wide_swing_ahead_raises_the_arm_through_the_front():
     """episode.swing with ``ahead`` (a walking catch's): from a hanging arm to a palm target above and
     behind the shoulder the path passes straight ahead of it, where the great circle goes out to the
@@ -346,7 +320,8 @@ def test_a_two_handed_give_is_turned_down_to_end_in_front_of_chest_and_head():
 def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
     """Simulated, these two-handed reach catches in front of the face are given down in front of the
     chest (gains.toml [catch] give_clearance): neither hand nor forearm touches the head while the palms
-    give with the ball."""
+    give with the ball. Given straight back along the ball's path (give_clearance off), a hand struck
+    the head in each of them."""
     from sim_core.throws import episode_seed, suite_throw
 
     class Watched(Episode):
@@ -360,11 +335,17 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
                 names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
                 self.hit_head |= "head" in names and any(n.startswith(("hand", "forearm")) for n in names)
 
+    straight = copy.deepcopy(load_gains())
+    straight["catch"]["give_clearance"] = -math.inf
+    hits = {"turned": 0, "straight": 0}
     for index in (34, 37, 55, 62, 78, 84):
-        ep = Watched(suite_throw(12324, index, ("reach",)).throw, CatchConfig(), episode_seed(12324, index))
-        result = ep.run()
-        assert result.outcome == "caught" and result.strategy == "both"
-        assert not ep.hit_head, index
+        st = suite_throw(12324, index, ("reach",))
+        for way, gains in (("turned", None), ("straight", straight)):
+            ep = Watched(st.throw, CatchConfig(), episode_seed(12324, index), gains=gains)
+            result = ep.run()
+            assert result.outcome == "caught" and result.strategy == "both"
+            hits[way] += ep.hit_head
+    assert hits == {"turned": 0, "straight": 6}
 
 
 def test_a_catching_hand_is_capped_higher_than_a_reach():

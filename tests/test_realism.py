@@ -84,19 +84,6 @@ def test_peak_hand_speed_lead_and_hand_speed_at_contact():
     assert m["hand_speed_at_contact"] == pytest.approx(at_contact, abs=0.1)
 
 
-def test_least_hand_speed_is_the_slowest_the_hand_moves_just_before_contact():
-    """A hand that slows to 0.2 m/s 0.08 s before contact, then speeds up to meet the ball, reads 0.2 m/s;
-    an earlier, slower moment (0.3 s before) does not count."""
-    times, pos, quat, ball = take(fps=240.0)
-    contact = 1.24
-    speed = 1.0 - 0.8 * np.exp(-0.5 * ((times - (contact - 0.08)) / 0.02) ** 2)    # m/s
-    speed[times < contact - 0.25] = 0.05
-    y = -np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(times))])
-    pos[:, col("hand.L"), 1] += y
-    m = realism.take_measures(times, BODY_NAMES, pos, quat, ball, contact, "L")
-    assert m["least_hand_speed"] == pytest.approx(0.2, abs=0.05)
-
-
 def test_the_catching_hand_defaults_to_the_one_nearer_the_ball():
     times, pos, quat, ball = take()
     ball[:] = pos[:, col("hand.R")]
@@ -168,8 +155,8 @@ def test_a_bad_ranges_file_is_named(tmp_path):
 
 
 def test_summarise_gives_medians_shares_and_overall():
-    inside = {"reaction_time": 0.2, "peak_hand_speed_lead": 0.24, "hand_speed_at_contact": 2.0,
-              "least_hand_speed": 1.0, "give_m": 0.2, "give_s": 0.2, "foot_skate_m": 0.0, "gaze_error_deg": 5.0}
+    inside = {"reaction_time": 0.2, "peak_hand_speed_lead": 0.24, "hand_speed_at_contact": 2.0, "give_m": 0.2,
+              "give_s": 0.2, "foot_skate_m": 0.0, "gaze_error_deg": 5.0}
     slow = dict(inside, hand_speed_at_contact=0.5)
     untaken = dict(inside, give_m=None, give_s=None)
     s = realism.summarise([inside, slow, untaken, inside])

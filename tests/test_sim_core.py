@@ -317,23 +317,20 @@ def test_a_meet_speeds_the_palms_up_along_the_ball_then_stops_them():
     assert not still.any() and late == pytest.approx(0.09 * meet.speed * meet.u)   # ramp, then 0.06 s at speed
 
 
-def test_standing_catches_meet_the_ball_moving_at_a_persons_hand_speed():
-    """The swung palm arrives moving with the ball at the meet's speed (episode.Arrive): the catching hand
-    touches the ball at people's 1.4-3.1 m/s in most standing catches, and it never comes to a stop on
-    the way, its least speed over the last 0.15 s above people's 0.5 m/s in most of them (swung to rest
-    at its target, none of these 20 was)."""
+def test_standing_catches_meet_the_ball_with_a_persons_hand_speed():
+    """The meet asks the palm for at most [transport] meet_top m/s over meet_lead s, which the arm follows:
+    the catching hand touches the ball at people's 1.4-3.1 m/s in most standing catches (7 of these 12
+    when it was asked for more than half the ball's speed over 0.04 s and lagged behind)."""
     from sim_core import realism
     from sim_core.throws import episode_seed, suite_throw
-    ranges = realism.human_ranges()
-    inside = {"hand_speed_at_contact": 0, "least_hand_speed": 0}
-    for index in range(20):
+    human = realism.human_ranges()["hand_speed_at_contact"]
+    inside = 0
+    for index in range(12):
         r = simulate(suite_throw(94012, index, ("reach",)).throw, CatchConfig(fps=120),
                      seed=episode_seed(94012, index))
         assert r.outcome == "caught", r.reason
-        m = realism.episode_measures(r)
-        for name in inside:
-            inside[name] += ranges[name].contains(m[name])
-    assert inside["hand_speed_at_contact"] >= 15 and inside["least_hand_speed"] >= 15
+        inside += human.contains(realism.episode_measures(r)["hand_speed_at_contact"])
+    assert inside >= 10
 
 
 def test_a_bounce_pass_rising_toward_the_palms_is_met_only_when_near():
@@ -561,14 +558,14 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
         assert min(geo.lunge_shifts) == pytest.approx(0.2 * spec.scale)
         foot = geo.lunge_foot[0] + planner.LUNGE_FOOT_RATIO * min(geo.lunge_shifts)
         assert foot == pytest.approx(0.49 * spec.scale)
-    throw = suite_throw(94012, 24, ("step",)).throw
-    seed = episode_seed(94012, 24)
+    throw = suite_throw(94012, 17, ("step",)).throw
+    seed = episode_seed(94012, 17)
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()
     near = dataclasses.replace(geo, lunge_shifts=(0.12,) + geo.lunge_shifts)
     monkeypatch.setattr(planner, "geometry", lambda spec=None: near)
-    assert abs(plan(throw, CatchConfig()).step[1][0]) == pytest.approx(0.33)
+    assert plan(throw, CatchConfig()).step[1][0] == pytest.approx(0.33)
     assert simulate(throw, CatchConfig(), seed=seed).outcome == "fell"
 
 
