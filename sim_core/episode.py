@@ -488,8 +488,9 @@ def swing(start: np.ndarray, end: np.ndarray, centre: np.ndarray, s: float, ahea
     ra, rb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
     ua, ub = a / ra, b / rb
     r, dr = ra + s * (rb - ra), rb - ra
-    first, second = _angle(ua, FORWARD), _angle(FORWARD, ub)
-    if ahead and float(ua @ ub) < WIDE_SWING and min(first, second) > 1e-6:
+    wide = ahead and float(ua @ ub) < WIDE_SWING
+    first, second = (_angle(ua, FORWARD), _angle(FORWARD, ub)) if wide else (0.0, 0.0)
+    if min(first, second) > 1e-6:           # through FORWARD (neither end is FORWARD itself)
         at = s * (first + second)
         if at <= first:
             u, du = _arc(ua, FORWARD, at / first)
