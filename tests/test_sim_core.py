@@ -548,8 +548,8 @@ def test_a_lunging_foot_lifts_before_it_moves():
 
 def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch):
     """A lunge falls onto its stepping foot: planned with a 0.12 m body shift (its foot 0.33 m out), the
-    catcher of this ball beside the body falls, its COM carried on past the foot's outer edge; the
-    smallest lunge (0.2 m, its foot 0.49 m out, times l for every body) catches it and stands."""
+    catcher of this ball beside the body falls; the smallest lunge (0.2 m, its foot 0.49 m out, times l for
+    every body) catches it and stands."""
     from sim_core import planner
     from sim_core.evaluate import episode_seed, suite_throw
     from sim_core.bodyspec import BodySpec
@@ -558,8 +558,8 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
         assert min(geo.lunge_shifts) == pytest.approx(0.2 * spec.scale)
         foot = geo.lunge_foot[0] + planner.LUNGE_FOOT_RATIO * min(geo.lunge_shifts)
         assert foot == pytest.approx(0.49 * spec.scale)
-    throw = suite_throw(94012, 17, ("step",)).throw
-    seed = episode_seed(94012, 17)
+    throw = suite_throw(88401, 25, ("step",)).throw
+    seed = episode_seed(88401, 25)
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()

@@ -129,12 +129,14 @@ def test_a_hurried_walk_from_rest_gets_going_sooner_with_its_longer_first_step()
 
 def test_a_hurried_walk_takes_its_pelvis_twist_back_standing_and_stops():
     """[hurry] turn_deadband_deg: the hurried walk keeps its facing, and its pelvis twists 10-45 degrees
-    as it sidesteps. With the plain walk's 8 degrees, this walk comes near its target in 1.5 s, keeps
-    stepping there to turn back, strays half a metre and falls 15 s in; turned back standing, it stops."""
+    as it sidesteps. Turned back standing, this walk stops 13 steps and 4.7 s in; with the plain walk's 8
+    degrees it keeps stepping at its target to turn back, and stops 23 steps and 8.6 s in."""
     gains = load_gains()
     assert gains["hurry"]["turn_deadband_deg"] >= 45.0
     target = np.array([-1.16, 0.22])
     arrived = walk_to(target, max_time=8.0, hurry=True).diagnostics
     assert not arrived["fell"] and arrived["time_to_arrive"] is not None and arrived["position_error"] < 0.1
     strict = {**gains, "hurry": {**gains["hurry"], "turn_deadband_deg": 8.0}}
-    assert walk_to(target, hurry=True, gains=strict).diagnostics["fell"]
+    stepping = walk_to(target, hurry=True, gains=strict).diagnostics
+    assert stepping["steps"] > 1.5 * arrived["steps"]
+    assert stepping["time_to_arrive"] is None or stepping["time_to_arrive"] > arrived["time_to_arrive"] + 2.0

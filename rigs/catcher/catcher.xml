@@ -30,10 +30,14 @@
   sank into its thigh, a reaching forearm passed into the chest). The upper arms, which touch the torso at
   the shoulder, are left out. Forearm and torso slide on each other with little friction (skin on
   clothing), so a reaching arm is not held on the chest. The character touches the floor and the ball.
+
+  Friction uses elliptic cones with impratio 10: MuJoCo's soft contacts let a foot below its friction limit
+  creep, and with the default pyramidal cone a planted foot slid a few millimetres per step; a frictional
+  impedance ten times the normal one holds it (the friction coefficient itself is unchanged; docs/realism.md).
 -->
 <mujoco model="catcher">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81">
+  <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic" impratio="10">
     <flag speculative="enable"/>
   </option>
 
