@@ -35,7 +35,10 @@ class Gait:
     of short of it), lift_first (the share of a commanded step, a lunge's, in which the foot only lifts before
     it also moves toward its landing point: the lunging foot still carries weight as its step begins and is
     otherwise drawn along the floor; the steps of a walk and of balance keep moving from the start, which their
-    timing needs), com_kd N s/m (stance COM velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad,
+    timing needs), set_down (the share at the end of a commanded step in which its foot only comes down: its
+    path to the landing point ends that much earlier) and glide_slope (a commanded step's foot is kept at least
+    this many times its horizontal distance from the landing point above the floor, up to step_height: a foot
+    lagging its path comes down onto the landing point instead of skimming along the floor to it), com_kd N s/m (stance COM velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad,
     pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which the stance foot's grip on the
     floor limits), arrive m (a standing COM this near its target stays), stop_radius m and stop_speed m/s (a
     walk ends on the landing that brings it this near and this slow), touch_down (the share of a step after
@@ -69,6 +72,8 @@ class Gait:
     swing_lead: float = 0.1
     lift_lead: float = 1.0
     lift_first: float = 0.0
+    set_down: float = 0.0
+    glide_slope: float = 0.0
     com_kd: float = 150.0
     com_kp: float = 1500.0
     pelvis_kp: float = 500.0
@@ -226,8 +231,9 @@ class Stepper:
     def swing_point(self, landing: np.ndarray) -> tuple[float, float, float]:
         """``swing_target`` as plain floats (x, y, z) m."""
         (x0, y0, _), (x2, y2, z2) = self.lift_off.tolist(), np.asarray(landing, float).tolist()
-        first = self.gait.lift_first if self.fixed_landing is not None else 0.0
-        s = min(max((self.phi + self.gait.swing_lead - first) / (1.0 - first), 0.0), 1.0)
+        commanded = self.fixed_landing is not None
+        first, down = (self.gait.lift_first, self.gait.set_down) if commanded else (0.0, 0.0)
+        s = min(max((self.phi + self.gait.swing_lead - first) / (1.0 - first - down), 0.0), 1.0)
         x = _catmull_rom_1d(x0, 0.5 * (x0 + x2), x2, s)
         y = _catmull_rom_1d(y0, 0.5 * (y0 + y2), y2, s)
         s_z = min(max(self.phi + self.gait.lift_lead * self.gait.swing_lead, 0.0), 1.0)

@@ -170,6 +170,16 @@ class Stepping:
         tau[st_hip] += kin.axis[st_hip].copy() @ rest
         return tau
 
+    def above_glide(self, data: mujoco.MjData, swing: str, ankle: tuple) -> tuple[float, float, float]:
+        """The swing ankle's target ``ankle`` (x, y, z) m raised, if need be, to ``gait.glide_slope`` times the
+        foot's horizontal distance from its landing point (at most ``gait.step_height``) above the ankle's
+        standing height. Uncapped, a wide lunge's foot, far behind its path, was lifted 0.2 m."""
+        fx, fy, _ = data.xpos[self.layout.foot[swing]].tolist()
+        px, py, _ = self.stepper.planned.tolist()
+        least = self.facts.ankle_height + min(self.gait.glide_slope * math.hypot(px - fx, py - fy),
+                                              self.gait.step_height)
+        return ankle if ankle[2] >= least else (ankle[0], ankle[1], least)
+
     def swing_leg(self, data: mujoco.MjData, walking: dict, q_des: np.ndarray) -> tuple[float, float, float]:
         """The swing leg's PD targets into ``q_des``: where it lands, where the ankle is on its path, the
         angles by IK, the foot flat and turned to the heading. Returns the swing hip's (x, y, z) rad."""
@@ -183,6 +193,8 @@ class Stepping:
             stance_foot = data.xpos[L.foot[stance]]           # so the foot sets down still
             st.planned = st.landing(kin.com, kin.com_vel, walking["v"], yaw, swing, stance_foot)
         ankle = st.swing_point(st.planned)
+        if st.fixed_landing is not None and gait.glide_slope:
+            ankle = self.above_glide(data, swing, ankle)
         r = data.xmat[L.pelvis].tolist()                         # pelvis rotation R, row-major
         dx, dy, dz = (a - h for a, h in zip(ankle, data.xpos[self.balance.thighs[SIDES.index(swing)]].tolist()))
         hx, hy, knee = leg_ik([r[i] * dx + r[3 + i] * dy + r[6 + i] * dz for i in range(3)],   # R^T (ankle - hip)

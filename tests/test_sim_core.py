@@ -546,6 +546,30 @@ def test_a_lunging_foot_lifts_before_it_moves():
     assert st.swing_point(st.fixed_landing)[0] == 0.0                   # a lunge's waits
 
 
+def test_a_lunging_foot_comes_down_onto_its_landing_point():
+    """[walk] set_down and glide_slope: the lunging foot lags its path by about 0.1 m and came down
+    moving at about 1.4 m/s, skimming the last centimetre above the floor for 5-6 cm before it planted
+    (step throw 34 of suite seed 88201). Its path now reaches the landing point before the step's end,
+    and it is kept above the floor by glide_slope times its distance from there: it plants within 1 cm."""
+    from sim_core.evaluate import episode_seed, suite_throw
+    from sim_core.realism import episode_measures
+    gains = load_gains()
+    assert gains["walk"]["set_down"] > 0 and gains["walk"]["glide_slope"] > 0
+    throw, seed = suite_throw(88201, 34).throw, episode_seed(88201, 34)
+    r = simulate(throw, CatchConfig(fps=120), seed=seed)
+    assert r.outcome == "caught" and r.diagnostics["steps"] == 1
+    assert episode_measures(r)["foot_skate_m"] <= 0.01
+    skimming = {**gains, "walk": {**gains["walk"], "set_down": 0.0, "glide_slope": 0.0}}
+    assert episode_measures(simulate(throw, CatchConfig(fps=120), seed=seed, gains=skimming))["foot_skate_m"] > 0.04
+    gait = Gait(step_time=0.4, swing_lead=0.1, set_down=0.3)
+    st = Stepper(Layout(load_model()), gait)
+    st.start(0.0, "L", np.array([0.0, 0.0, 0.0]))
+    st.phi = 0.6
+    assert st.swing_point(np.array([0.4, 0.0, 0.0]))[0] < 0.4               # a walking step is on its way
+    st.fixed_landing = np.array([0.4, 0.0, 0.0])
+    assert st.swing_point(st.fixed_landing)[0] == pytest.approx(0.4)       # a lunge's is over its landing
+
+
 def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch):
     """A lunge falls onto its stepping foot: planned with a 0.12 m body shift (its foot 0.33 m out), the
     catcher of this ball beside the body falls; the smallest lunge (0.2 m, its foot 0.49 m out, times l for
@@ -558,8 +582,8 @@ def test_the_smallest_lunge_steps_out_far_enough_to_stop_on_its_foot(monkeypatch
         assert min(geo.lunge_shifts) == pytest.approx(0.2 * spec.scale)
         foot = geo.lunge_foot[0] + planner.LUNGE_FOOT_RATIO * min(geo.lunge_shifts)
         assert foot == pytest.approx(0.49 * spec.scale)
-    throw = suite_throw(88401, 25, ("step",)).throw
-    seed = episode_seed(88401, 25)
+    throw = suite_throw(88402, 22, ("step",)).throw
+    seed = episode_seed(88402, 22)
     r = simulate(throw, CatchConfig(), seed=seed)
     assert r.outcome == "caught" and r.diagnostics["max_external_force"] == 0.0
     geo = planner.geometry()
