@@ -38,8 +38,9 @@ class Gait:
     timing needs), set_down (the share at the end of a commanded step in which its foot only comes down: its
     path to the landing point ends that much earlier) and glide_slope (a commanded step's foot is kept at least
     this many times its horizontal distance from the landing point above the floor, up to step_height: a foot
-    lagging its path comes down onto the landing point instead of skimming along the floor to it), com_kd N s/m (stance COM velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad,
-    pelvis_kd N m s/rad, yaw_scale (the turning part of the pelvis torque, which the stance foot's grip on the
+    lagging its path comes down onto the landing point instead of skimming along the floor to it), com_kd N s/m
+    (stance COM velocity force), com_kp N/m (stance COM height), pelvis_kp N m/rad, pelvis_kd N m s/rad,
+    yaw_scale (the turning part of the pelvis torque, which the stance foot's grip on the
     floor limits), arrive m (a standing COM this near its target stays), stop_radius m and stop_speed m/s (a
     walk ends on the landing that brings it this near and this slow), touch_down (the share of a step after
     which a swing foot touching the floor has landed: before it, the foot is still carried along its path, and a
