@@ -373,8 +373,8 @@ def test_a_walking_catch_moves_the_body_by_its_feet_alone():
     assert r.outcome == "caught", r.reason
     d = r.diagnostics
     assert d["max_external_force"] == 0.0 and d["max_torque_fraction"] <= 1.0
-    # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 2.1 cm per step
-    # (median) and 7 cm on its fastest step; over the walk tier 2.3-2.4 cm (median), 90 % under 8 cm
+    # the stance feet of the hurried walk slip (a known defect, docs/results.md): here 1.4 cm per step
+    # (median) and 4 cm on its fastest step; the results seeds' episodes that step, 1.7-2.0 cm on average
     assert d["steps"] >= 2 and np.median(episode.sim.slips) < 0.03 and max(episode.sim.slips) < 0.15    # m
     pelvis = r.body_pos[:, BODY_NAMES.index("pelvis")]
     at_catch = int(np.searchsorted(r.times, r.catch_time))
