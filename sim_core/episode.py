@@ -36,7 +36,7 @@ from .throws import ThrowSpec
 # rigs/human_ranges.toml [one_hand]): whoever changes how the body moves or how a catch is decided adds 1
 # here, retrains the bundled timing policy (make policy) and commits both; a change that keeps every
 # result bit for bit keeps it. The policy's fingerprint holds it.
-EPISODE_VERSION = 21
+EPISODE_VERSION = 22
 
 REACTION = (0.15, 0.25)    # s, uniform range of the visual reaction time
 PEAK_BOUND = 1.5           # contact bounds: peak hand-ball force at most this times F_max,
@@ -97,6 +97,7 @@ class Episode:
         self.watch = Watch(throw.release, self.reaction, L)      # what the head looks at (gaze.Watch)
         self.chest_geom, self.chest_body = self.model.geom("torso").id, self.model.body("torso").id
         self.head_body = self.model.body("head").id
+        self.head_geom = self.model.geom("head").id
 
     @property
     def contact_time(self) -> float | None:
@@ -318,10 +319,14 @@ class Episode:
         give = Give.at_contact(palm, grasp.ball_velocity(), self.throw.ball.mass, self.config.f_max,
                                grasp.body_velocity(self.layout.hand[side], palm) if self.meet else None)
         give = at_least(give, self.catch["give_min"])
-        if len(self.sides) < 2:          # one hand passes beside the head and the chest
-            return give
-        ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
-        return give.clear_of(ball, self.trunk_fronts(), self.forward(), self.catch["give_clearance"])
+        if len(self.sides) == 2:         # the ball between two palms ends in front of chest and head
+            ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
+            give = give.clear_of(ball, self.trunk_fronts(), self.forward(), self.catch["give_clearance"])
+        head = self.data.geom_xpos[self.head_geom]
+        for s in self.sides:             # and every palm passes the head (follow_give's offsets)
+            give = give.passing(head - (self.plan.hands[s] - self.plan.hands[self.sides[0]]),
+                                self.catch["head_clearance"])
+        return give
 
     def trunk_fronts(self) -> list[np.ndarray]:
         """The chest's and the head's centres (3,) m, which a two-handed give keeps in front of."""

@@ -477,6 +477,26 @@ class Give:
         way = end + short * (forward - UP) - point
         return replace(self, u=way / np.linalg.norm(way))
 
+    def passing(self, centre: np.ndarray, radius: float, tries: int = 4) -> "Give":
+        """This give turned, its distance and speed kept, so that the palm's straight path passes at least
+        ``radius`` m from ``centre`` (3,) m, as far as a path from its start can: up to ``tries`` times,
+        its end is moved away from ``centre`` across the path by what the nearest point lacks (scaled up
+        where that point lies early on the path). A ball caught beside or above the head was given back
+        past it, and the hand struck the head."""
+        if self.distance <= 0 or not self.u.any():
+            return self
+        way = self.distance * self.u
+        for _ in range(tries):
+            t = min(max(float((centre - self.start) @ way) / float(way @ way), 0.0), 1.0)
+            away = self.start + t * way - centre
+            gap = float(np.linalg.norm(away))
+            if gap >= radius or t <= 0.0 or gap < 1e-9:
+                break
+            way = way + (radius - gap) / max(t, 0.5) * away / gap
+            way *= self.distance / float(np.linalg.norm(way))
+        u = way / np.linalg.norm(way)
+        return self if np.array_equal(u, self.u) else replace(self, u=u)
+
     def target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Palm position (3,) m and velocity (3,) m/s ``t`` s after contact."""
         if self.speed <= 1e-6 or self.distance <= 0:

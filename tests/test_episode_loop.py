@@ -337,6 +337,7 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
 
     straight = copy.deepcopy(load_gains())
     straight["catch"]["give_clearance"] = -math.inf
+    straight["catch"]["head_clearance"] = 0.0
     hits = {"turned": 0, "straight": 0}
     for index in (34, 37, 55, 62, 78, 84):
         st = suite_throw(12324, index, ("reach",))
@@ -346,6 +347,46 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
             assert result.outcome == "caught" and result.strategy == "both"
             hits[way] += ep.hit_head
     assert hits == {"turned": 0, "straight": 6}
+
+
+def test_a_give_is_turned_to_pass_the_head():
+    """planner.Give.passing: a give whose straight path passes within ``radius`` of a centre is turned,
+    its distance and speed kept, to pass it at that radius or more; one that passes farther is left as it
+    is. Simulated, the one-handed reach catches beside and above the head of suite seed 88501 (throws 21
+    and 39) give past it without touching it; given straight back along the ball's path ([catch]
+    head_clearance 0), the hand struck the head in both."""
+    from sim_core.planner import Give
+    from sim_core.throws import episode_seed, suite_throw
+    head = np.array([0.0, 0.0, 1.6])
+    give = Give(np.array([-0.2, -0.1, 1.8]), np.array([0.2, 0.65, -0.73]) / np.linalg.norm([0.2, 0.65, -0.73]),
+                2.0, 0.25)
+    turned = give.passing(head, 0.25)
+    way = turned.distance * turned.u
+    s = np.linspace(0.0, 1.0, 201)[:, None]
+    assert np.linalg.norm(turned.start + s * way - head, axis=1).min() >= 0.25 - 0.01
+    assert (turned.distance, turned.speed) == (give.distance, give.speed)
+    assert give.passing(head, 0.05) is give
+
+    class Watched(Episode):
+        """An episode that notes the head's contacts with the hands after the ball touches."""
+        hit_head = False
+
+        def follow_give(self, t, command):
+            super().follow_give(t, command)
+            m, d = self.model, self.data
+            for c in d.contact[:d.ncon]:
+                names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
+                self.hit_head |= "head" in names and any(n.startswith("hand") for n in names)
+
+    straight = copy.deepcopy(load_gains())
+    straight["catch"]["head_clearance"] = 0.0
+    for index in (21, 39):
+        st = suite_throw(88501, index)
+        for gains, hit in ((None, False), (straight, True)):
+            ep = Watched(st.throw, CatchConfig(), episode_seed(88501, index), gains=gains)
+            result = ep.run()
+            assert result.outcome == "caught" and result.strategy == "right"
+            assert ep.hit_head is hit, (index, hit)
 
 
 def test_a_catching_hand_is_capped_higher_than_a_reach():
