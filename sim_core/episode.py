@@ -237,9 +237,13 @@ class Episode:
         command.com_gains = self.phase_gains["catching"]["com"]
         kp, kd = self.phase_gains["catching"]["hand"]
         pos, vel = self.grasp.give.target(t - self.contact_time)
-        offset = {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
-        for s in self.sides:
-            command.hands[s] = HandTarget(pos + offset[s], vel, kp=kp, kd=kd, max_force=self.hand_force)
+        for s, offset in self.palm_offsets().items():
+            command.hands[s] = HandTarget(pos + offset, vel, kp=kp, kd=kd, max_force=self.hand_force)
+
+    def palm_offsets(self) -> dict[str, np.ndarray]:
+        """{side: (3,) m}: each catching palm's planned place relative to the first side's, which the give's
+        palms keep."""
+        return {s: self.plan.hands[s] - self.plan.hands[self.sides[0]] for s in self.sides}
 
     def walk_target(self) -> np.ndarray:
         """Where a walking catch walks to (2,) m: its standing point until the ball touches, then where its
@@ -323,9 +327,8 @@ class Episode:
             ball = self.data.qpos[self.layout.ball_qpos:self.layout.ball_qpos + 3]
             give = give.clear_of(ball, self.trunk_fronts(), self.forward(), self.catch["give_clearance"])
         head = self.data.geom_xpos[self.head_geom]
-        for s in self.sides:             # and every palm passes the head (follow_give's offsets)
-            give = give.passing(head - (self.plan.hands[s] - self.plan.hands[self.sides[0]]),
-                                self.catch["head_clearance"])
+        for offset in self.palm_offsets().values():      # and every palm passes the head
+            give = give.passing(head - offset, self.catch["head_clearance"])
         return give
 
     def trunk_fronts(self) -> list[np.ndarray]:

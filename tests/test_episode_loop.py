@@ -317,23 +317,26 @@ def test_a_two_handed_give_is_turned_down_to_end_in_front_of_chest_and_head():
     assert far.clear_of(far.start, [chest, head], forward, 0.25) is far
 
 
+class HeadWatched(Episode):
+    """An episode that notes the head's contacts with the body parts named ``parts`` (geom name prefixes)
+    while the palms give with the ball."""
+    parts = ("hand", "forearm")
+    hit_head = False
+
+    def follow_give(self, t, command):
+        super().follow_give(t, command)
+        m, d = self.model, self.data
+        for c in d.contact[:d.ncon]:
+            names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
+            self.hit_head |= "head" in names and any(n.startswith(self.parts) for n in names)
+
+
 def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
     """Simulated, these two-handed reach catches in front of the face are given down in front of the
     chest (gains.toml [catch] give_clearance): neither hand nor forearm touches the head while the palms
     give with the ball. Given straight back along the ball's path (give_clearance off), a hand struck
     the head in each of them."""
     from sim_core.throws import episode_seed, suite_throw
-
-    class Watched(Episode):
-        """An episode that notes the head's contacts with the hands and forearms after the ball touches."""
-        hit_head = False
-
-        def follow_give(self, t, command):
-            super().follow_give(t, command)
-            m, d = self.model, self.data
-            for c in d.contact[:d.ncon]:
-                names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
-                self.hit_head |= "head" in names and any(n.startswith(("hand", "forearm")) for n in names)
 
     straight = copy.deepcopy(load_gains())
     straight["catch"]["give_clearance"] = -math.inf
@@ -342,7 +345,7 @@ def test_two_handed_catches_in_front_of_the_face_keep_the_hands_off_the_head():
     for index in (34, 37, 55, 62, 78, 84):
         st = suite_throw(12324, index, ("reach",))
         for way, gains in (("turned", None), ("straight", straight)):
-            ep = Watched(st.throw, CatchConfig(), episode_seed(12324, index), gains=gains)
+            ep = HeadWatched(st.throw, CatchConfig(), episode_seed(12324, index), gains=gains)
             result = ep.run()
             assert result.outcome == "caught" and result.strategy == "both"
             hits[way] += ep.hit_head
@@ -367,16 +370,8 @@ def test_a_give_is_turned_to_pass_the_head():
     assert (turned.distance, turned.speed) == (give.distance, give.speed)
     assert give.passing(head, 0.05) is give
 
-    class Watched(Episode):
-        """An episode that notes the head's contacts with the hands after the ball touches."""
-        hit_head = False
-
-        def follow_give(self, t, command):
-            super().follow_give(t, command)
-            m, d = self.model, self.data
-            for c in d.contact[:d.ncon]:
-                names = {m.geom(int(c.geom1)).name, m.geom(int(c.geom2)).name}
-                self.hit_head |= "head" in names and any(n.startswith("hand") for n in names)
+    class Watched(HeadWatched):
+        parts = ("hand",)
 
     straight = copy.deepcopy(load_gains())
     straight["catch"]["head_clearance"] = 0.0
